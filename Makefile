@@ -1,0 +1,42 @@
+# The two set-up commands of the README: `make run` and `make test`. Both install what is missing
+# (Debian 12, apt-get as root), configure, build, then run the example or every test.
+BUILD ?= build
+JOBS ?= $(shell nproc)
+CMAKE_FLAGS ?= -DCMAKE_BUILD_TYPE=Release
+
+.PHONY: all deps configure build run test bench fuzz clean
+
+all: build
+
+deps:
+	@bash scripts/install-deps.sh
+
+$(BUILD)/build.ninja: | deps
+	cmake -S . -B $(BUILD) -G Ninja $(CMAKE_FLAGS)
+
+configure: deps $(BUILD)/build.ninja
+
+build: configure
+	cmake --build $(BUILD) -j$(JOBS)
+
+run: build
+	./$(BUILD)/simready inspect examples/capsules.obj
+
+test: build
+	cd $(BUILD) && ctest --output-on-failure -j$(JOBS)
+
+bench: build
+	bash bench/run_inspect_bench.sh
+
+# libFuzzer on the OBJ reader (clang); FUZZ_SECONDS=600 for the 10-minute run.
+FUZZ_SECONDS ?= 60
+fuzz:
+	@bash scripts/install-deps.sh clang libclang-rt-14-dev
+	cmake -S . -B build-fuzz -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_COMPILER=clang++ \
+	  -DSIMREADY_FUZZ=ON -DSIMREADY_BUILD_TESTS=OFF -DSIMREADY_BUILD_BENCH=OFF
+	cmake --build build-fuzz -j$(JOBS) --target fuzz_obj
+	mkdir -p build-fuzz/corpus
+	./build-fuzz/fuzz/fuzz_obj -max_total_time=$(FUZZ_SECONDS) -max_len=4096 -timeout=10 build-fuzz/corpus fuzz/corpus_obj
+
+clean:
+	rm -rf $(BUILD) build-fuzz
