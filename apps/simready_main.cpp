@@ -22,7 +22,8 @@ int run_inspect(const std::string& input, bool json) {
   for (const std::string& w : warnings) std::cerr << "simready: warning: " << w << "\n";
   const simready::InspectReport report = simready::inspect(mesh, input);
   if (json)
-    std::cout << simready::to_json(report).dump(2) << "\n";
+    // Names come from the file and need not be valid UTF-8: replace bad bytes rather than fail.
+    std::cout << simready::to_json(report).dump(2, ' ', false, nlohmann::json::error_handler_t::replace) << "\n";
   else
     std::cout << simready::format_report(report);
   std::cout.flush();

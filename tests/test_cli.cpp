@@ -102,3 +102,12 @@ TEST(Cli, EveryMalformedInputClassExitsWith2AndNamesTheProblem) {
   const std::string truncated_ply = write_text(dir / "truncated.ply", ply_header + std::string(20, '\0'));
   expect_bad_input("inspect '" + truncated_ply + "'", truncated_ply, "truncated");
 }
+
+TEST(Cli, JsonSurvivesPartNamesThatAreNotUtf8) {
+  // Found by the fuzzer: a group name with a 0xFF byte made the JSON writer throw.
+  const std::string path = write_text(scratch_dir() / "latin1.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\ng caf\xe9\xff\nf 1 2 3\n");
+  const auto r = run_cli("inspect --json '" + path + "'");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const nlohmann::json j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["parts"].size(), 1u);
+}

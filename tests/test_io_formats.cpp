@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <array>
+#include <cctype>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
@@ -458,6 +459,22 @@ TEST(StlReader, AsciiWithoutNameUsesFileStemAndAnyCase) {
   EXPECT_EQ(m.part_names, std::vector<std::string>{"upper"});
 }
 
+TEST(StlReader, AsciiSeveralSolidsBecomeParts) {
+  const auto dir = scratch_dir();
+  const std::string facet = "facet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nvertex 0 1 0\nendloop\nendfacet\n";
+  const std::string text = "solid body\n" + facet + "endsolid body\nsolid lid\n" + facet + facet + "endsolid lid\n";
+  const Mesh m = io::read_stl(write_text(dir / "multi.stl", text));
+  EXPECT_EQ(m.part_names, (std::vector<std::string>{"body", "lid"}));
+  EXPECT_EQ(m.face_part, (std::vector<Index>{0, 1, 1}));
+  EXPECT_EQ(m.points.size(), 3u);  // identical facets weld onto the same three points
+
+  io::Warnings warnings;
+  const Mesh open = io::read_stl(write_text(dir / "open.stl", "solid open\n" + facet), &warnings);
+  EXPECT_EQ(open.num_faces(), 1u);
+  ASSERT_EQ(warnings.size(), 1u);
+  EXPECT_NE(warnings[0].find("endsolid"), std::string::npos) << warnings[0];
+}
+
 std::string binary_stl(const std::string& header_text, const std::vector<std::array<float, 9>>& triangles,
                        std::uint32_t declared_count) {
   Bytes b;
@@ -720,6 +737,31 @@ TEST(GltfReader, InstancedMeshGetsOnePartPerNodeAndFallbackNames) {
   EXPECT_EQ(m.points.size(), 15u);  // every primitive appends its own points
 }
 
+TEST(GltfReader, MeshesWithoutNodesAndSparseAccessors) {
+  const auto dir = scratch_dir();
+  // No nodes: meshes are read untransformed. Accessor 5 patches element 0 of the positions with
+  // (1,0,0) taken from element 1; accessor 6 has no base data (zeros) and the same patch.
+  const std::string sparse = R"("sparse": {"count": 1, "indices": {"bufferView": 2, "componentType": 5123},
+                                            "values": {"bufferView": 0, "byteOffset": 12}})";
+  std::string buffers = triangle_buffers();
+  buffers.insert(buffers.rfind(']'),
+                 R"(, {"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3", )" + sparse +
+                     R"(}, {"componentType": 5126, "count": 3, "type": "VEC3", )" + sparse + "}");
+  write_text(dir / "tri.bin", triangle_bin());
+  const std::string path = write_text(dir / "sparse.gltf", R"({"asset": {"version": "2.0"},
+    "meshes": [{"name": "patched", "primitives": [{"attributes": {"POSITION": 5}, "indices": 2}]},
+               {"primitives": [{"attributes": {"POSITION": 6}, "indices": 2}]}], )" + buffers + "}");
+  const Mesh m = io::read_gltf(path);
+  ASSERT_EQ(m.num_faces(), 2u);
+  EXPECT_EQ(m.part_names, (std::vector<std::string>{"patched", "mesh_1"}));
+  EXPECT_EQ(corner_position(m, 0), Vec3(1, 0, 0));
+  EXPECT_EQ(corner_position(m, 1), Vec3(1, 0, 0));
+  EXPECT_EQ(corner_position(m, 2), Vec3(0, 1, 0));
+  EXPECT_EQ(corner_position(m, 3), Vec3(1, 0, 0));
+  EXPECT_EQ(corner_position(m, 4), Vec3(0, 0, 0));
+  EXPECT_EQ(corner_position(m, 5), Vec3(0, 0, 0));
+}
+
 /// A GLB container: JSON chunk padded with spaces, BIN chunk padded with zeros.
 std::string glb(std::string json, std::string bin) {
   while (json.size() % 4) json += ' ';
@@ -846,7 +888,14 @@ INSTANTIATE_TEST_SUITE_P(Data, OffRealModels,
                          ::testing::Values(RealModel{"anatomical_nouv/cgal_femur.off", 7798},
                                            RealModel{"anatomical_nouv/cgal_bones.off", 4204},
                                            RealModel{"broken_nouv/cgal_mannequin-devil.off", 25888},
-                                           RealModel{"broken_nouv/cgal_elephant-with-holes.off", 4463}));
+                                           RealModel{"broken_nouv/cgal_elephant-with-holes.off", 4463}),
+                         [](const ::testing::TestParamInfo<RealModel>& info) {
+                           // Test names from the file stem: letters and digits only.
+                           std::string name = fs::path(info.param.path).stem().string();
+                           for (char& c : name)
+                             if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
+                           return name;
+                         });
 
 TEST(StlRealModel, OpenscadBackToBackTetrahedra) {
   SIMREADY_REQUIRE_MODEL(path, "broken_nouv/openscad_issue1580-back-to-back.stl");

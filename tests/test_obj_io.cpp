@@ -23,7 +23,9 @@ void expect_obj_error(const std::string& text, long line, const std::string& fra
     EXPECT_EQ(e.file(), "bad.obj");
     EXPECT_EQ(e.line(), line) << e.what();
     EXPECT_NE(std::string(e.what()).find(fragment), std::string::npos) << e.what();
-    if (line > 0) EXPECT_NE(std::string(e.what()).find("bad.obj:" + std::to_string(line) + ":"), std::string::npos) << e.what();
+    if (line > 0) {
+      EXPECT_NE(std::string(e.what()).find("bad.obj:" + std::to_string(line) + ":"), std::string::npos) << e.what();
+    }
   }
 }
 
