@@ -2,7 +2,7 @@
 """Writes examples/capsules.obj (+ .mtl, checker .png): our own small, deliberately broken,
 UV-mapped model for `make run` and the tests.
 
-Two capsules that inter-penetrate (parts `capsule_a` and `capsule_b`), quads on the cylinders and
+Two capsules that inter-penetrate (capsule_b sinks 0.45 into capsule_a) (parts `capsule_a` and `capsule_b`), quads on the cylinders and
 triangles at the poles, a lat-long UV atlas per capsule with a seam along one meridian (shared
 positions, two UVs), and a hole: capsule_b misses four quads on its side.
 Run: python3 examples/make_capsules.py  (the outputs are committed; rerun only to change them).
@@ -97,7 +97,7 @@ def checker_png(path, size=64, cells=8):
 def main():
     here = os.path.dirname(os.path.abspath(__file__))
     a = capsule((0.0, 0.0, 0.0), True, set())
-    b = capsule((0.0, 0.35, 0.0), False, {(6, 3), (6, 4), (7, 3), (7, 4)})
+    b = capsule((0.0, 0.35, 0.55), False, {(6, 3), (6, 4), (7, 3), (7, 4)})
     with open(os.path.join(here, "capsules.mtl"), "w") as f:
         f.write("# simready example material\nnewmtl skin\nKd 1 1 1\nmap_Kd capsules_checker.png\n")
     checker_png(os.path.join(here, "capsules_checker.png"))

@@ -16,7 +16,6 @@ namespace {
 
 /// Faces, polygon sizes, materials, edge lengths and bounding box of the faces of \p part.
 void count_faces(const Mesh& mesh, Index part, DefectReport& r) {
-  std::vector<std::pair<Index, Index>> edges;
   std::set<Index> materials;
   for (std::size_t f = 0; f < mesh.num_faces(); ++f) {
     if (part != kNone && mesh.face_part[f] != part) continue;
@@ -27,19 +26,10 @@ void count_faces(const Mesh& mesh, Index part, DefectReport& r) {
     if (n > 4) ++r.ngons;
     if (!mesh.face_has_uv(f)) ++r.faces_without_uv;
     if (mesh.face_material[f] != kNone) materials.insert(mesh.face_material[f]);
-    for (Index c = mesh.face_begin(f); c < mesh.face_end(f); ++c) {
-      const Index a = mesh.corner_point[c];
-      const Index b = mesh.corner_point[c + 1 < mesh.face_end(f) ? c + 1 : mesh.face_begin(f)];
-      r.bbox.extend(mesh.points[a]);
-      if (a != b) edges.emplace_back(std::min(a, b), std::max(a, b));
-    }
+    for (Index c = mesh.face_begin(f); c < mesh.face_end(f); ++c) r.bbox.extend(mesh.points[mesh.corner_point[c]]);
   }
   for (Index m : materials) r.materials.push_back(mesh.material_names[m]);
-  std::sort(edges.begin(), edges.end());
-  edges.erase(std::unique(edges.begin(), edges.end()), edges.end());
-  double sum = 0;
-  for (const auto& [a, b] : edges) sum += (mesh.points[a] - mesh.points[b]).norm();
-  r.average_edge_length = edges.empty() ? 0.0 : sum / static_cast<double>(edges.size());
+  r.average_edge_length = average_edge_length(mesh, part);
 }
 
 /// Faces whose set of points (after mapping through \p rep) repeats an earlier face's, per face.

@@ -47,6 +47,23 @@ BoundingBox bounding_box(const Mesh& mesh, bool referenced_only) {
   return box;
 }
 
+double average_edge_length(const Mesh& mesh, Index part) {
+  std::vector<std::pair<Index, Index>> edges;
+  for (std::size_t f = 0; f < mesh.num_faces(); ++f) {
+    if (part != kNone && mesh.face_part[f] != part) continue;
+    for (Index c = mesh.face_begin(f); c < mesh.face_end(f); ++c) {
+      const Index a = mesh.corner_point[c];
+      const Index b = mesh.corner_point[c + 1 < mesh.face_end(f) ? c + 1 : mesh.face_begin(f)];
+      if (a != b) edges.emplace_back(std::min(a, b), std::max(a, b));
+    }
+  }
+  std::sort(edges.begin(), edges.end());
+  edges.erase(std::unique(edges.begin(), edges.end()), edges.end());
+  double sum = 0;
+  for (const auto& [a, b] : edges) sum += (mesh.points[a] - mesh.points[b]).norm();
+  return edges.empty() ? 0.0 : sum / static_cast<double>(edges.size());
+}
+
 void validate_structure(const Mesh& mesh) {
   auto fail = [](const std::string& what) { throw std::logic_error("mesh invariant broken: " + what); };
   if (mesh.face_start.empty() || mesh.face_start.front() != 0) fail("face_start must begin with 0");

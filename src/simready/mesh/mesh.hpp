@@ -68,6 +68,10 @@ struct BoundingBox {
 };
 BoundingBox bounding_box(const Mesh& mesh, bool referenced_only = true);
 
+/// Mean length of the distinct polygon edges of the faces of \p part (all parts when kNone);
+/// 0 when there are none. The unit of the paper's RSD and the default remeshing length.
+double average_edge_length(const Mesh& mesh, Index part = kNone);
+
 /// Checks the structural invariants (index ranges, array sizes, all-or-none UVs per face).
 /// \throw std::logic_error naming the first broken invariant. Used by readers and tests.
 void validate_structure(const Mesh& mesh);

@@ -1,0 +1,640 @@
+#include "simready/pipeline/convert.hpp"
+
+#include "simready/error.hpp"
+#include "simready/mesh/intersections.hpp"
+#include "simready/mesh/orientation.hpp"
+#include "simready/mesh/topology.hpp"
+#include "simready/mesh/triangle_bvh.hpp"
+#include "simready/mesh/triangulate.hpp"
+#include "simready/mesh/weld.hpp"
+#include "simready/metrics/surface_distance.hpp"
+#include "simready/metrics/triangle_quality.hpp"
+#include "simready/remesh/remesh.hpp"
+#include "simready/remesh/sizing.hpp"
+#include "simready/sdf/level_set.hpp"
+#include "simready/tet/tetgen_check.hpp"
+
+#include <fmt/format.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <map>
+#include <memory>
+#include <numeric>
+#include <optional>
+
+namespace simready::pipeline {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+/// One source part on its way through stage 1.
+struct Part {
+  std::string name;
+  Index source_part = kNone;
+  Index material = kNone;  ///< dominant (by area) material of the source part
+  sdf::TriangleSoup source;  ///< welded source triangles of the part
+  BoundingBox bbox;
+  double area = 0;
+  double source_edge_length = 0;
+  double voxel_size = 0;
+  sdf::LevelSet level_set;
+  bool absorbed = false;  ///< merged into another part by a union
+  sdf::TriangleSoup isosurface;
+  sdf::TriangleSoup result;
+  std::unique_ptr<TriangleBVH> iso_tree, source_tree;
+  std::unique_ptr<TriangleBVH> contact_tree;  ///< isosurfaces of the parts next to this one
+  std::vector<double> sizing;                 ///< adaptive: target length per isosurface point
+  nlohmann::json report = nlohmann::json::object();
+  std::vector<std::string> warnings, failures;
+};
+
+double triangle_area(const sdf::TriangleSoup& s, const Triangle& t) {
+  return 0.5 * (s.points[t[1]] - s.points[t[0]]).cross(s.points[t[2]] - s.points[t[0]]).norm();
+}
+
+/// The triangles of one source part, points renumbered and coincident positions merged, so the
+/// winding number and the projection see one surface even where the file splits vertices.
+sdf::TriangleSoup part_soup(const Mesh& tri, Index part) {
+  std::vector<Index> remap(tri.points.size(), kNone);
+  sdf::TriangleSoup soup;
+  for (std::size_t f = 0; f < tri.num_faces(); ++f) {
+    if (tri.face_part[f] != part) continue;
+    Triangle t;
+    for (int k = 0; k < 3; ++k) {
+      const Index p = tri.corner_point[tri.face_begin(f) + k];
+      if (remap[p] == kNone) {
+        remap[p] = static_cast<Index>(soup.points.size());
+        soup.points.push_back(tri.points[p]);
+      }
+      t[k] = remap[p];
+    }
+    soup.triangles.push_back(t);
+  }
+  // Exact weld via a throw-away Mesh keeps one welding implementation.
+  Mesh m;
+  m.points = soup.points;
+  for (const Triangle& t : soup.triangles) m.add_face(t.data(), nullptr, 3, 0, kNone);
+  m.part_names = {"p"};
+  weld_points(m);
+  soup.points = std::move(m.points);
+  for (std::size_t f = 0; f < soup.triangles.size(); ++f)
+    for (int k = 0; k < 3; ++k) soup.triangles[f][k] = m.corner_point[3 * f + k];
+  return soup;
+}
+
+std::size_t default_max_memory() {
+  const long pages = ::sysconf(_SC_PHYS_PAGES), page = ::sysconf(_SC_PAGE_SIZE);
+  if (pages <= 0 || page <= 0) return std::size_t(8) << 30;
+  return static_cast<std::size_t>(pages) * static_cast<std::size_t>(page) / 2;
+}
+
+std::string gib(std::size_t bytes) { return fmt::format("{:.2f} GiB", bytes / double(std::size_t(1) << 30)); }
+
+bool boxes_overlap(const BoundingBox& a, const BoundingBox& b, double margin) {
+  for (int k = 0; k < 3; ++k)
+    if (a.max[k] + margin < b.min[k] || b.max[k] + margin < a.min[k]) return false;
+  return true;
+}
+
+/// Verification of one closed output surface (no TetGen): topology, degenerate faces, orientation.
+nlohmann::json verify_topology(const sdf::TriangleSoup& s, bool* ok) {
+  const TopologyStats t = analyze_topology(s.triangles, s.points.size());
+  const std::vector<char> degenerate = degenerate_triangles(s.points, s.triangles);
+  double volume6 = 0;
+  for (const Triangle& tri : s.triangles) volume6 += s.points[tri[0]].dot(s.points[tri[1]].cross(s.points[tri[2]]));
+  const auto degenerate_count = static_cast<std::size_t>(std::count(degenerate.begin(), degenerate.end(), 1));
+  *ok = !s.triangles.empty() && t.boundary_edges == 0 && t.non_manifold_edges == 0 && t.non_manifold_vertices == 0 &&
+        t.inconsistent_edges == 0 && degenerate_count == 0 && volume6 > 0;
+  return {{"triangles", s.triangles.size()},
+          {"points", s.points.size()},
+          {"components", t.components},
+          {"boundary_edges", t.boundary_edges},
+          {"non_manifold_edges", t.non_manifold_edges},
+          {"non_manifold_vertices", t.non_manifold_vertices},
+          {"inconsistently_oriented_edges", t.inconsistent_edges},
+          {"degenerate_triangles", degenerate_count},
+          {"genus", t.genus ? nlohmann::json(*t.genus) : nlohmann::json(nullptr)},
+          {"enclosed_volume", volume6 / 6.0},
+          {"oriented_outward", volume6 > 0}};
+}
+
+
+/// Removes the connected components enclosing less than \p min_volume: specks a simulation has no
+/// use for. \return how many were removed.
+std::size_t drop_fragments(sdf::TriangleSoup& soup, double min_volume) {
+  std::size_t count = 0;
+  const std::vector<Index> component = triangle_components(soup.triangles, soup.points.size(), &count);
+  if (count <= 1) return 0;
+  std::vector<double> volume(count, 0.0);
+  for (std::size_t t = 0; t < soup.triangles.size(); ++t) {
+    const Triangle& tri = soup.triangles[t];
+    volume[component[t]] += soup.points[tri[0]].dot(soup.points[tri[1]].cross(soup.points[tri[2]])) / 6.0;
+  }
+  std::vector<Triangle> kept;
+  for (std::size_t t = 0; t < soup.triangles.size(); ++t)
+    if (std::abs(volume[component[t]]) >= min_volume) kept.push_back(soup.triangles[t]);
+  if (kept.empty()) return 0;  // everything is small: keep it rather than lose the part
+  std::size_t dropped = 0;
+  for (double v : volume) dropped += std::abs(v) < min_volume;
+  // Renumber the points that are still used.
+  std::vector<Index> remap(soup.points.size(), kNone);
+  std::vector<Vec3> points;
+  for (Triangle& t : kept)
+    for (Index& p : t) {
+      if (remap[p] == kNone) {
+        remap[p] = static_cast<Index>(points.size());
+        points.push_back(soup.points[p]);
+      }
+      p = remap[p];
+    }
+  soup.points = std::move(points);
+  soup.triangles = std::move(kept);
+  return dropped;
+}
+
+Vec3 triangle_normal(const std::vector<Vec3>& pts, const Triangle& t) {
+  return (pts[t[1]] - pts[t[0]]).cross(pts[t[2]] - pts[t[0]]);
+}
+
+/// The source's edge length, so the output is neither coarser nor much denser than the source,
+/// but within [1, 8] voxels: finer than a voxel resolves nothing, and coarser than 8 voxels
+/// (a coarse source, such as a 10-triangle polyhedron) cannot follow the shape an isotropic mesh
+/// has to approximate.
+double default_edge_length(const Part& part) {
+  return std::clamp(part.source_edge_length, part.voxel_size, 8.0 * part.voxel_size);
+}
+
+/// Remeshes the part's isosurface. \p scale multiplies the edge length everywhere, \p
+/// contact_scale the edge length next to other parts.
+sdf::TriangleSoup remesh_part(Part& part, const ConvertOptions& options, double scale, double contact_scale) {
+  const double uniform = scale * (options.edge_length > 0 ? options.edge_length : default_edge_length(part));
+  if (options.adaptive && part.sizing.empty()) {
+    const double min_len = options.min_edge_length > 0 ? options.min_edge_length : part.voxel_size;
+    const double max_len = options.max_edge_length > 0 ? options.max_edge_length : 4.0 * uniform;
+    const double tol = options.tolerance > 0 ? options.tolerance : 0.1 * part.voxel_size;
+    part.sizing = curvature_sizing(part.isosurface.points, part.isosurface.triangles, tol, min_len, std::max(min_len, max_len),
+                                   options.gradation);
+  }
+  const TriangleBVH& iso = *part.iso_tree;
+  const TriangleBVH& source = *part.source_tree;
+  const double trust = 0.5 * part.voxel_size;
+  // Projection: onto the source where it is the surface the isosurface approximates (close and
+  // parallel, either orientation), else onto the isosurface.
+  auto project = [&](const Vec3& x) -> Vec3 {
+    const TriangleBVH::Hit on_iso = iso.closest_point(x);
+    if (!options.project_onto_source) return on_iso.point;
+    const TriangleBVH::Hit on_source = source.closest_point(on_iso.point, trust);
+    if (on_source.triangle == kNone) return on_iso.point;
+    const Vec3 n_iso = triangle_normal(part.isosurface.points, part.isosurface.triangles[on_iso.triangle]);
+    const Vec3 n_src = triangle_normal(part.source.points, part.source.triangles[on_source.triangle]);
+    const double ni = n_iso.norm(), ns = n_src.norm();
+    if (ni == 0 || ns == 0) return on_iso.point;
+    return std::abs(n_iso.dot(n_src)) >= 0.9 * ni * ns ? on_source.point : on_iso.point;
+  };
+  const double clearance = options.clearance >= 0 ? options.clearance : part.voxel_size;
+  const double contact_length = contact_scale * std::max(2.0 * part.voxel_size, 0.0);
+  auto target_length = [&](const Vec3& x) -> double {
+    double length = uniform;
+    if (!part.sizing.empty()) {
+      const TriangleBVH::Hit h = iso.closest_point(x);
+      const Triangle& t = part.isosurface.triangles[h.triangle];
+      length = scale * (h.barycentric[0] * part.sizing[t[0]] + h.barycentric[1] * part.sizing[t[1]] +
+                        h.barycentric[2] * part.sizing[t[2]]);
+    }
+    if (part.contact_tree && contact_length < length) {
+      // Fine next to a neighbour, growing with the gradation away from it.
+      const double reach = (length - contact_length) / options.gradation + clearance;
+      const TriangleBVH::Hit h = part.contact_tree->closest_point(x, reach);
+      if (h.triangle != kNone)
+        length = std::min(length, contact_length + options.gradation * std::max(0.0, std::sqrt(h.squared_distance) - clearance));
+    }
+    return length;
+  };
+  RemeshOptions ro;
+  ro.iterations = options.remesh_iterations;
+  ro.target_edge_length = target_length;
+  ro.project = project;
+  const TriangleSurface input{part.isosurface.points, part.isosurface.triangles, {}};
+  RemeshStats stats;
+  TriangleSurface out;
+  try {
+    out = remesh(input, ro, &stats);
+  } catch (const std::invalid_argument& e) {
+    // The isosurface itself is not a manifold here: keep it, verification names the part.
+    part.warnings.push_back(std::string("not remeshed: ") + e.what());
+    return part.isosurface;
+  }
+  part.report["remesh"] = {{"target_edge_length", uniform},
+                           {"contact_edge_length", part.contact_tree ? nlohmann::json(contact_length) : nlohmann::json(nullptr)},
+                           {"adaptive", options.adaptive},
+                           {"iterations", stats.iterations},
+                           {"splits", stats.splits},
+                           {"collapses", stats.collapses},
+                           {"flips", stats.flips}};
+  return {std::move(out.points), std::move(out.triangles)};
+}
+
+/// Verifies one part on its own (topology, self-intersections, quality, TetGen) into its report.
+/// \return whether it is simulation ready by itself.
+bool verify_part(Part& part, bool run_tetgen, double* tetgen_seconds) {
+  bool topo_ok = false;
+  nlohmann::json v = verify_topology(part.result, &topo_ok);
+  const std::size_t self = intersecting_triangle_pairs(part.result.points, part.result.triangles).size();
+  v["self_intersecting_pairs"] = self;
+  part.report["quality"] = metrics::to_json(metrics::triangle_quality(part.result.points, part.result.triangles));
+  part.failures.clear();
+  if (!topo_ok) part.failures.push_back("not a closed, consistently oriented 2-manifold");
+  if (self > 0) part.failures.push_back(fmt::format("{} self-intersecting triangle pairs", self));
+  if (run_tetgen && part.failures.empty()) {
+    const tet::TetgenCheck tc = tet::tetgen_accepts(part.result.points, part.result.triangles);
+    *tetgen_seconds += tc.seconds;
+    v["tetgen"] = {{"accepted", tc.accepted}, {"tetrahedra", tc.tetrahedra}, {"message", tc.message}, {"seconds", tc.seconds}};
+    if (!tc.accepted) part.failures.push_back("TetGen refused it: " + tc.message);
+  }
+  v["simulation_ready"] = part.failures.empty();
+  part.report["verification"] = v;
+  return part.failures.empty();
+}
+
+}  // namespace
+
+CsgStep parse_csg_step(const std::string& text) {
+  const std::size_t at = text.find_first_of("+-*");
+  if (at == std::string::npos || at == 0 || at + 1 >= text.size() || text.find_first_of("+-*", at + 1) != std::string::npos)
+    throw InputError("--csg", "'" + text + "' is not of the form a+b, a-b or a*b (part names)");
+  CsgStep step;
+  step.kind = text[at] == '+' ? CsgStep::Kind::union_ : text[at] == '-' ? CsgStep::Kind::difference : CsgStep::Kind::intersection;
+  step.a = text.substr(0, at);
+  step.b = text.substr(at + 1);
+  return step;
+}
+
+ConvertResult convert(const Mesh& source, const ConvertOptions& options) {
+  ConvertResult result;
+  const auto t_start = Clock::now();
+  auto progress = [&](const std::string& stage, const std::string& part, double f) {
+    if (options.progress) options.progress(stage, part, f);
+  };
+  nlohmann::json timings = nlohmann::json::object();
+
+  // --- parts ---------------------------------------------------------------------------------
+  auto t0 = Clock::now();
+  const Mesh tri = triangulate(source);
+  std::vector<std::unique_ptr<Part>> parts;
+  for (Index p = 0; p < source.part_names.size(); ++p) {
+    auto part = std::make_unique<Part>();
+    part->name = source.part_names[p];
+    part->source_part = p;
+    part->source = part_soup(tri, p);
+    if (part->source.triangles.empty()) continue;
+    const OrientationRepair oriented = orient_consistently(part->source.points, part->source.triangles);
+    part->report["orientation_repair"] = {{"flipped_triangles", oriented.flipped_in_patches},
+                                          {"inverted_components", oriented.inverted_components},
+                                          {"cavities_kept", oriented.cavities_kept}};
+    for (const Vec3& q : part->source.points) part->bbox.extend(q);
+    std::map<Index, double> material_area;
+    for (std::size_t f = 0; f < tri.num_faces(); ++f)
+      if (tri.face_part[f] == p) {
+        const Index b = tri.face_begin(f);
+        const double a = 0.5 * (tri.points[tri.corner_point[b + 1]] - tri.points[tri.corner_point[b]])
+                                   .cross(tri.points[tri.corner_point[b + 2]] - tri.points[tri.corner_point[b]])
+                                   .norm();
+        part->area += a;
+        material_area[tri.face_material[f]] += a;
+      }
+    double best = -1;
+    for (const auto& [m, a] : material_area)
+      if (a > best) {
+        best = a;
+        part->material = m;
+      }
+    part->source_edge_length = average_edge_length(source, p);
+    const double longest = part->bbox.diagonal().maxCoeff();
+    part->voxel_size = options.voxel_size > 0 ? options.voxel_size : longest / std::max(options.resolution, 8);
+    if (!(part->voxel_size > 0)) {
+      result.warnings.push_back("part '" + part->name + "' is flat or empty (zero extent): skipped");
+      continue;
+    }
+    parts.push_back(std::move(part));
+  }
+  if (parts.empty()) throw InputError("input", "no part with a non-zero extent to convert");
+
+  // --- memory check before any allocation ------------------------------------------------------
+  const std::size_t max_memory = options.max_memory_bytes ? options.max_memory_bytes : default_max_memory();
+  for (const auto& part : parts) {
+    const std::size_t need = sdf::estimate_voxelize_bytes(part->area, part->voxel_size, options.band_voxels);
+    if (need > max_memory)
+      throw InputError("part '" + part->name + "'",
+                       fmt::format("voxel size {:.4g} needs an estimated {} (limit {}, --max-memory); lower --resolution "
+                                   "or raise --voxel-size",
+                                   part->voxel_size, gib(need), gib(max_memory)));
+  }
+  timings["prepare"] = seconds_since(t0);
+
+  // --- signed distance fields ----------------------------------------------------------------
+  t0 = Clock::now();
+  for (std::size_t i = 0; i < parts.size(); ++i) {
+    Part& part = *parts[i];
+    progress("voxelize", part.name, double(i) / parts.size());
+    sdf::VoxelizeStats stats;
+    part.level_set = sdf::voxelize(part.source, part.voxel_size, options.band_voxels, &stats);
+    part.report["voxel_size"] = part.voxel_size;
+    part.report["active_voxels"] = stats.active_voxels;
+    part.report["level_set_bytes"] = part.level_set.memory_bytes();
+    part.report["timings"]["unsigned_distance"] = stats.distance_seconds;
+    part.report["timings"]["winding_number_sign"] = stats.sign_seconds;
+    part.report["cap_voxels"] = stats.cap_voxels;
+  }
+  timings["voxelize"] = seconds_since(t0);
+
+  // --- CSG -------------------------------------------------------------------------------------
+  t0 = Clock::now();
+  auto find_part = [&](const std::string& name) -> Part& {
+    for (auto& p : parts)
+      if (p->name == name && !p->absorbed) return *p;
+    throw InputError("--csg/--priority", "no part named '" + name + "'");
+  };
+  for (const CsgStep& step : options.csg) {
+    Part& a = find_part(step.a);
+    Part& b = find_part(step.b);
+    if (&a == &b) throw InputError("--csg", "'" + step.a + "' combined with itself");
+    switch (step.kind) {
+      case CsgStep::Kind::union_:
+        sdf::csg_union(a.level_set, b.level_set);
+        a.bbox.extend(b.bbox.min);
+        a.bbox.extend(b.bbox.max);
+        b.absorbed = true;
+        break;
+      case CsgStep::Kind::difference: sdf::csg_difference(a.level_set, b.level_set); break;
+      case CsgStep::Kind::intersection: sdf::csg_intersection(a.level_set, b.level_set); break;
+    }
+  }
+  if (options.merge == MergeMode::all) {
+    Part& first = *parts.front();
+    for (std::size_t i = 1; i < parts.size(); ++i) {
+      if (parts[i]->absorbed) continue;
+      sdf::csg_union(first.level_set, parts[i]->level_set);
+      first.bbox.extend(parts[i]->bbox.min);
+      first.bbox.extend(parts[i]->bbox.max);
+      parts[i]->absorbed = true;
+    }
+    first.name = "merged";
+  }
+  // Disjoint parts in priority order: each part loses what earlier parts (plus a clearance) hold.
+  std::vector<Part*> order;
+  for (const std::string& name : options.priority) {
+    Part* p = &find_part(name);
+    if (std::find(order.begin(), order.end(), p) == order.end()) order.push_back(p);
+  }
+  for (auto& p : parts)
+    if (!p->absorbed && std::find(order.begin(), order.end(), p.get()) == order.end()) order.push_back(p.get());
+  std::size_t subtractions = 0;
+  if (options.merge == MergeMode::none) {
+    for (std::size_t i = 1; i < order.size(); ++i) {
+      Part& part = *order[i];
+      const double clearance = options.clearance >= 0 ? options.clearance : part.voxel_size;
+      for (std::size_t j = 0; j < i; ++j) {
+        const Part& earlier = *order[j];
+        const double margin = clearance + options.band_voxels * std::max(part.voxel_size, earlier.voxel_size);
+        if (!boxes_overlap(part.bbox, earlier.bbox, margin)) continue;
+        progress("disjoint", part.name, double(i) / order.size());
+        sdf::csg_difference(part.level_set, earlier.level_set, clearance);
+        ++subtractions;
+      }
+    }
+  }
+  timings["csg"] = seconds_since(t0);
+
+  // --- isosurfaces ---------------------------------------------------------------------------
+  t0 = Clock::now();
+  std::vector<Part*> kept;
+  for (std::size_t i = 0; i < order.size(); ++i) {
+    Part& part = *order[i];
+    progress("isosurface", part.name, double(i) / order.size());
+    const auto t_part = Clock::now();
+    part.isosurface = sdf::extract_isosurface(part.level_set);
+    part.report["timings"]["isosurface"] = seconds_since(t_part);
+    if (part.isosurface.triangles.empty()) {
+      result.warnings.push_back(fmt::format(
+          "part '{}' vanished at voxel size {:.4g}: it encloses no volume thicker than about two voxels (an open "
+          "sheet, or thinner than the voxels); use a finer --resolution or --voxel-size to keep it",
+          part.name, part.voxel_size));
+      continue;
+    }
+    const std::size_t fragments = drop_fragments(part.isosurface, 27.0 * std::pow(part.voxel_size, 3));
+    if (fragments > 0)
+      part.warnings.push_back(fmt::format("dropped {} fragment{} smaller than 3^3 voxels (debris of the repair or the cuts)",
+                                          fragments, fragments == 1 ? "" : "s"));
+    part.report["dropped_fragments"] = fragments;
+    const double volume = part.level_set.enclosed_volume();
+    const double thickness = part.area > 0 ? 2.0 * volume / part.area : 0.0;  // a slab's thickness
+    part.report["estimated_thickness_voxels"] = thickness / part.voxel_size;
+    if (thickness < 2.0 * part.voxel_size)
+      result.warnings.push_back(fmt::format("part '{}' is thin: about {:.2f} voxels thick on average at voxel size {:.4g}; "
+                                            "details may be lost (use a finer --resolution)",
+                                            part.name, thickness / part.voxel_size, part.voxel_size));
+    bool iso_ok = false;
+    part.report["isosurface"] = verify_topology(part.isosurface, &iso_ok);
+    part.iso_tree = std::make_unique<TriangleBVH>(part.isosurface.points, part.isosurface.triangles);
+    part.source_tree = std::make_unique<TriangleBVH>(part.source.points, part.source.triangles);
+    kept.push_back(&part);
+  }
+  timings["isosurface"] = seconds_since(t0);
+  if (kept.empty()) throw InputError("input", "no part encloses a volume at this resolution: nothing to convert");
+
+  // Each part's neighbours: the isosurfaces of the other parts near it. Near them the edge length
+  // shrinks (with the gradation) so that chords cannot cross the clearance between the parts.
+  for (Part* part : kept) {
+    sdf::TriangleSoup near;
+    for (Part* other : kept) {
+      if (other == part) continue;
+      const double margin = 4.0 * std::max(part->voxel_size, other->voxel_size) + options.edge_length;
+      if (!boxes_overlap(part->bbox, other->bbox, margin)) continue;
+      const Index offset = static_cast<Index>(near.points.size());
+      near.points.insert(near.points.end(), other->isosurface.points.begin(), other->isosurface.points.end());
+      for (Triangle t : other->isosurface.triangles) {
+        for (Index& q : t) q += offset;
+        near.triangles.push_back(t);
+      }
+    }
+    if (!near.triangles.empty()) part->contact_tree = std::make_unique<TriangleBVH>(std::move(near.points), std::move(near.triangles));
+  }
+
+  // --- remesh and verify; a part that fails is remeshed finer -----------------------------------
+  double remesh_seconds = 0, verify_seconds = 0, tetgen_seconds = 0;
+  auto process = [&](Part& part, double scale, double contact_scale) {
+    auto t_part = Clock::now();
+    part.result = remesh_part(part, options, scale, contact_scale);
+    const double remesh_time = seconds_since(t_part);
+    remesh_seconds += remesh_time;
+    part.report["timings"]["remesh"] = remesh_time;
+    t_part = Clock::now();
+    const bool ok = verify_part(part, options.run_tetgen, &tetgen_seconds);
+    verify_seconds += seconds_since(t_part);
+    return ok;
+  };
+  for (std::size_t i = 0; i < kept.size(); ++i) {
+    Part& part = *kept[i];
+    progress("remesh", part.name, double(i) / kept.size());
+    double scale = 1.0;
+    bool ok = process(part, scale, 1.0);
+    for (int attempt = 0; !ok && attempt < 2; ++attempt) {
+      scale *= 0.5;
+      part.warnings.push_back(fmt::format("remeshed again at {:.2g} x the edge length: the first result was not simulation ready", scale));
+      ok = process(part, scale, scale);
+    }
+  }
+  // Between parts: parts whose triangles still meet are remeshed finer near their contact.
+  auto cross_part_pairs = [&](std::vector<std::size_t>& per_part, std::map<std::pair<Index, Index>, std::size_t>& touching) {
+    sdf::TriangleSoup all;
+    std::vector<Index> triangle_part;
+    for (std::size_t i = 0; i < kept.size(); ++i) {
+      const Index offset = static_cast<Index>(all.points.size());
+      all.points.insert(all.points.end(), kept[i]->result.points.begin(), kept[i]->result.points.end());
+      for (Triangle t : kept[i]->result.triangles) {
+        for (Index& q : t) q += offset;
+        all.triangles.push_back(t);
+        triangle_part.push_back(static_cast<Index>(i));
+      }
+    }
+    per_part.assign(kept.size(), 0);
+    touching.clear();
+    std::size_t total = 0;
+    for (const auto& [a, b] : intersecting_triangle_pairs(all.points, all.triangles)) {
+      const Index pa = triangle_part[a], pb = triangle_part[b];
+      if (pa == pb) continue;
+      ++per_part[pa];
+      ++per_part[pb];
+      ++touching[{std::min(pa, pb), std::max(pa, pb)}];
+      ++total;
+    }
+    return total;
+  };
+  t0 = Clock::now();
+  progress("verify", "between parts", 0.0);
+  std::vector<std::size_t> cross_pairs;
+  std::map<std::pair<Index, Index>, std::size_t> touching;
+  std::size_t between = kept.size() > 1 ? cross_part_pairs(cross_pairs, touching) : 0;
+  cross_pairs.resize(kept.size(), 0);
+  for (int round = 1; between > 0 && round <= 2; ++round) {
+    for (std::size_t i = 0; i < kept.size(); ++i) {
+      if (cross_pairs[i] == 0) continue;
+      kept[i]->warnings.push_back("remeshed again, finer where it meets another part");
+      process(*kept[i], 1.0, std::pow(0.5, round));
+    }
+    between = cross_part_pairs(cross_pairs, touching);
+  }
+  verify_seconds += seconds_since(t0);
+  for (const auto& [pp, n] : touching)
+    result.failures.push_back(fmt::format("parts '{}' and '{}' intersect ({} triangle pairs)", kept[pp.first]->name,
+                                          kept[pp.second]->name, n));
+  for (std::size_t i = 0; i < kept.size(); ++i) {
+    Part& part = *kept[i];
+    part.report["verification"]["intersecting_pairs_with_other_parts"] = cross_pairs[i];
+    const bool ready = part.report["verification"]["simulation_ready"].get<bool>() && cross_pairs[i] == 0;
+    part.report["verification"]["simulation_ready"] = ready;
+    for (const std::string& f : part.failures) result.failures.push_back("part '" + part.name + "': " + f);
+    for (const std::string& w : part.warnings) result.warnings.push_back("part '" + part.name + "': " + w);
+  }
+  timings["remesh"] = remesh_seconds;
+  timings["verify"] = verify_seconds - tetgen_seconds;
+  timings["tetgen"] = tetgen_seconds;
+
+  // --- distance to the source ----------------------------------------------------------------
+  t0 = Clock::now();
+  progress("distance", "", 0.0);
+  sdf::TriangleSoup whole_source;
+  for (const auto& p : parts) {
+    const Index offset = static_cast<Index>(whole_source.points.size());
+    whole_source.points.insert(whole_source.points.end(), p->source.points.begin(), p->source.points.end());
+    for (Triangle t : p->source.triangles) {
+      for (Index& q : t) q += offset;
+      whole_source.triangles.push_back(t);
+    }
+  }
+  const BoundingBox source_box = bounding_box(source);
+  const double diagonal = source_box.diagonal().norm();
+  const double source_edge = average_edge_length(source);
+  double max_voxel = 0;
+  for (Part* p : kept) max_voxel = std::max(max_voxel, p->voxel_size);
+  for (Part* p : kept) {
+    const TriangleBVH result_tree(p->result.points, p->result.triangles);
+    p->report["distance_to_source"] = metrics::to_json(metrics::surface_distance(
+        p->result.points, p->result.triangles, result_tree, p->source.points, p->source.triangles, *p->source_tree, diagonal,
+        p->source_edge_length, 1.5 * p->voxel_size));
+  }
+  sdf::TriangleSoup all;
+  for (Part* p : kept) {
+    const Index offset = static_cast<Index>(all.points.size());
+    all.points.insert(all.points.end(), p->result.points.begin(), p->result.points.end());
+    for (Triangle t : p->result.triangles) {
+      for (Index& q : t) q += offset;
+      all.triangles.push_back(t);
+    }
+  }
+  const TriangleBVH all_tree(all.points, all.triangles);
+  const TriangleBVH whole_source_tree(whole_source.points, whole_source.triangles);
+  const metrics::SurfaceDistance total_distance = metrics::surface_distance(
+      all.points, all.triangles, all_tree, whole_source.points, whole_source.triangles, whole_source_tree, diagonal, source_edge, 1.5 * max_voxel);
+  timings["distance"] = seconds_since(t0);
+
+  // --- output mesh: one group per part, the part's material, no UVs (stage 2 adds them) --------
+  Mesh& out = result.output;
+  out.material_names = source.material_names;
+  out.material_libraries = source.material_libraries;
+  out.source_dir = source.source_dir;
+  for (Part* p : kept) {
+    const Index part_index = out.part_index(p->name);
+    const Index offset = static_cast<Index>(out.points.size());
+    out.points.insert(out.points.end(), p->result.points.begin(), p->result.points.end());
+    for (const Triangle& t : p->result.triangles) {
+      const Index pts[3] = {t[0] + offset, t[1] + offset, t[2] + offset};
+      out.add_face(pts, nullptr, 3, part_index, p->material);
+    }
+  }
+
+  // --- report ---------------------------------------------------------------------------------
+  nlohmann::json& report = result.report;
+  report["options"] = {{"resolution", options.resolution},
+                       {"voxel_size", options.voxel_size},
+                       {"band_voxels", options.band_voxels},
+                       {"edge_length", options.edge_length},
+                       {"adaptive", options.adaptive},
+                       {"gradation", options.gradation},
+                       {"remesh_iterations", options.remesh_iterations},
+                       {"project_onto_source", options.project_onto_source},
+                       {"merge", options.merge == MergeMode::all ? "all" : "none"},
+                       {"clearance", options.clearance},
+                       {"uv_transfer", options.uv_transfer}};
+  report["parts"] = nlohmann::json::array();
+  for (Part* p : kept) {
+    nlohmann::json j = p->report;
+    j["name"] = p->name;
+    j["source_triangles"] = p->source.triangles.size();
+    j["source_average_edge_length"] = p->source_edge_length;
+    report["parts"].push_back(j);
+  }
+  std::size_t triangles = 0, self_total = 0;
+  for (Part* p : kept) {
+    triangles += p->result.triangles.size();
+    self_total += p->report["verification"]["self_intersecting_pairs"].get<std::size_t>();
+  }
+  report["total"] = {{"parts", kept.size()},
+                     {"triangles", triangles},
+                     {"disjoint_subtractions", subtractions},
+                     {"self_intersecting_pairs", self_total},
+                     {"intersecting_pairs_between_parts", between},
+                     {"distance_to_source", metrics::to_json(total_distance)},
+                     {"simulation_ready", result.failures.empty()}};
+  timings["total"] = seconds_since(t_start);
+  report["timings"] = timings;
+  report["warnings"] = result.warnings;
+  report["failures"] = result.failures;
+  return result;
+}
+
+}  // namespace simready::pipeline

@@ -1,0 +1,68 @@
+// `simready convert`, stage 1: every part becomes a verified simulation-ready closed surface.
+// Steps per part: robust signed distance field -> CSG between parts -> isosurface -> remesh
+// (projected onto the source where it can be trusted) -> verification (topology, exact
+// self-intersections, intersections between parts, TetGen). The UV stage plugs in after the
+// remesh (see uv_transfer), before the final verification and the write.
+#pragma once
+
+#include "simready/mesh/mesh.hpp"
+
+#include <nlohmann/json.hpp>
+
+#include <functional>
+#include <string>
+#include <vector>
+
+namespace simready::pipeline {
+
+enum class MergeMode { none, all };
+
+/// A user-named CSG step between two parts (`--csg "a-b"`): a := a op b; for union, b is absorbed.
+struct CsgStep {
+  enum class Kind { union_, difference, intersection } kind;
+  std::string a, b;
+};
+
+/// Parses "a+b" (union), "a-b" (difference) or "a*b" (intersection); names are part names.
+/// \throw InputError for anything else.
+CsgStep parse_csg_step(const std::string& text);
+
+/// Reports progress of a long stage: stage name, part name, fraction done in [0, 1].
+using ProgressFn = std::function<void(const std::string& stage, const std::string& part, double fraction)>;
+
+struct ConvertOptions {
+  int resolution = 256;        ///< voxels along the longest bounding-box side of each part
+  double voxel_size = 0;       ///< > 0: the same voxel size for every part, overriding resolution
+  double band_voxels = 3;      ///< narrow-band half width
+  double edge_length = 0;      ///< 0: the part's source average edge length, clamped to [1, 8] voxels
+  bool adaptive = false;       ///< curvature-driven sizing in [min_edge_length, max_edge_length]
+  double gradation = 0.5;      ///< max rate of change of the edge length between neighbours
+  double min_edge_length = 0;  ///< adaptive; 0: the voxel size
+  double max_edge_length = 0;  ///< adaptive; 0: 4 x the uniform edge length
+  double tolerance = 0;        ///< adaptive approximation tolerance; 0: 0.1 voxel
+  int remesh_iterations = 10;
+  bool project_onto_source = true;  ///< else onto the isosurface only
+  MergeMode merge = MergeMode::none;
+  std::vector<std::string> priority;  ///< part order for making parts disjoint; file order when empty
+  std::vector<CsgStep> csg;
+  double clearance = -1;       ///< gap kept between parts; < 0: one voxel of the part cut back
+  std::size_t max_memory_bytes = 0;  ///< 0: half the physical memory
+  bool run_tetgen = true;
+  std::string uv_transfer = "none";
+  ProgressFn progress;
+};
+
+struct ConvertResult {
+  Mesh output;                 ///< every output part as its own group, without UVs until stage 2
+  nlohmann::json report;       ///< the --report figures
+  std::vector<std::string> warnings;
+  std::vector<std::string> failures;  ///< parts that could not be made simulation ready (exit 1)
+  bool ok() const { return failures.empty(); }
+};
+
+/// Runs stage 1 on \p source (as read: polygons, parts, materials).
+/// \throw InputError for options that cannot work on this model (unknown part names, a
+///        resolution that needs more than max_memory_bytes, no part with a volume).
+ConvertResult convert(const Mesh& source, const ConvertOptions& options);
+
+}  // namespace simready::pipeline

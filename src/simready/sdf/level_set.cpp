@@ -1,0 +1,443 @@
+#include "simready/sdf/level_set.hpp"
+
+#include "simready/mesh/triangle_bvh.hpp"
+#include "simready/sdf/winding_number.hpp"
+
+#include <openvdb/openvdb.h>
+#include <openvdb/tools/Composite.h>
+#include <openvdb/tools/GridTransformer.h>
+#include <openvdb/tools/LevelSetMeasure.h>
+#include <openvdb/tools/MeshToVolume.h>
+#include <openvdb/tools/SignedFloodFill.h>
+#include <openvdb/tools/VolumeToMesh.h>
+#include <openvdb/tree/LeafManager.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <atomic>
+#include <mutex>
+
+namespace simready::sdf {
+
+struct LevelSet::Impl {
+  openvdb::FloatGrid::Ptr grid;
+};
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+void initialize_openvdb() {
+  static std::once_flag once;
+  std::call_once(once, [] { openvdb::initialize(); });
+}
+
+LevelSet wrap(openvdb::FloatGrid::Ptr grid) {
+  LevelSet ls;
+  ls.impl->grid = std::move(grid);
+  return ls;
+}
+
+/// The OpenVDB narrow band of unsigned distances (world units) around the soup.
+openvdb::FloatGrid::Ptr unsigned_band(const TriangleSoup& soup, const openvdb::math::Transform& xform, double band,
+                                      bool signed_by_flood_fill) {
+  std::vector<openvdb::Vec3s> points;
+  points.reserve(soup.points.size());
+  for (const Vec3& p : soup.points) {
+    const openvdb::Vec3d ijk = xform.worldToIndex(openvdb::Vec3d(p.x(), p.y(), p.z()));
+    points.emplace_back(static_cast<float>(ijk.x()), static_cast<float>(ijk.y()), static_cast<float>(ijk.z()));
+  }
+  std::vector<openvdb::Vec3I> polygons;
+  polygons.reserve(soup.triangles.size());
+  for (const Triangle& t : soup.triangles) polygons.emplace_back(t[0], t[1], t[2]);
+  openvdb::tools::QuadAndTriangleDataAdapter<openvdb::Vec3s, openvdb::Vec3I> adapter(points, polygons);
+  const int flags = signed_by_flood_fill ? 0 : openvdb::tools::UNSIGNED_DISTANCE_FIELD;
+  return openvdb::tools::meshToVolume<openvdb::FloatGrid>(adapter, xform, static_cast<float>(band),
+                                                          static_cast<float>(band), flags);
+}
+
+/// Signs the unsigned band by the winding number. Evaluating it at every voxel is the expensive
+/// part of robust voxelization, and mostly redundant: two neighbouring voxel centres whose
+/// distances to the mesh add up to at least the voxel size have no mesh between them, so they
+/// share a side. Voxels closer than one voxel to the mesh are evaluated (in parallel); the sign
+/// then spreads breadth-first to the others through such surface-free steps, and any voxel the
+/// spread cannot reach is evaluated too. (Caps over holes, where the side changes away from the
+/// mesh, are recomputed afterwards by activate_caps.)
+/// \return the number of winding-number evaluations.
+std::size_t sign_band(openvdb::FloatGrid& grid, const FastWindingNumber& winding, double voxel_size) {
+  const float tiny = static_cast<float>(1e-6 * voxel_size);  // no voxel exactly on the isovalue
+  const float near = static_cast<float>(voxel_size);
+  const openvdb::math::Transform& xform = grid.constTransform();
+  auto side_at = [&](const openvdb::Coord& ijk) {
+    const openvdb::Vec3d w = xform.indexToWorld(ijk);
+    return winding(Vec3(w.x(), w.y(), w.z())) > 0.5 ? -1.0f : 1.0f;
+  };
+  // Unknown voxels are marked in a mask grid with the band's topology.
+  openvdb::BoolGrid::Ptr unknown = openvdb::BoolGrid::create(false);
+  unknown->setTransform(grid.transform().copy());
+  unknown->tree().topologyUnion(grid.tree());
+  std::atomic<std::size_t> evaluations{0};
+  {
+    openvdb::tree::LeafManager<openvdb::FloatTree> leaves(grid.tree());
+    leaves.foreach([&](openvdb::FloatTree::LeafNodeType& leaf, std::size_t) {
+      std::size_t count = 0;
+      for (auto it = leaf.beginValueOn(); it; ++it) {
+        const float distance = std::max(std::abs(*it), tiny);
+        if (distance < near) {
+          it.setValue(side_at(it.getCoord()) * distance);
+          ++count;
+        } else {
+          it.setValue(distance);
+        }
+      }
+      evaluations += count;
+    });
+    openvdb::tree::LeafManager<openvdb::BoolTree> masks(unknown->tree());
+    auto values = grid.getConstAccessor();
+    masks.foreach([&](openvdb::BoolTree::LeafNodeType& leaf, std::size_t) {
+      auto reader = grid.getConstAccessor();
+      for (auto it = leaf.beginValueOn(); it; ++it)
+        if (std::abs(reader.getValue(it.getCoord())) < near) it.setValueOff();
+    });
+    (void)values;
+  }
+  // Breadth-first spread from the evaluated voxels.
+  std::vector<openvdb::Coord> queue;
+  for (auto it = grid.cbeginValueOn(); it; ++it)
+    if (std::abs(*it) < near) queue.push_back(it.getCoord());
+  auto value = grid.getAccessor();
+  auto mask = unknown->getAccessor();
+  const openvdb::Coord steps[6] = {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1}};
+  auto spread = [&](std::size_t head) {
+    for (; head < queue.size(); ++head) {
+      const openvdb::Coord u = queue[head];
+      const float vu = value.getValue(u);
+      for (const openvdb::Coord& step : steps) {
+        const openvdb::Coord v = u + step;
+        if (!mask.isValueOn(v)) continue;
+        const float dv = value.getValue(v);
+        if (std::abs(vu) + dv < near) continue;  // the mesh may pass between them
+        value.setValueOnly(v, vu < 0 ? -dv : dv);
+        mask.setValueOff(v);
+        queue.push_back(v);
+      }
+    }
+  };
+  spread(0);
+  // Pockets the spread could not reach: evaluate one voxel and spread again from it.
+  std::size_t extra = 0;
+  for (auto it = unknown->cbeginValueOn(); it; ++it) {
+    const openvdb::Coord ijk = it.getCoord();
+    if (!mask.isValueOn(ijk)) continue;
+    value.setValueOnly(ijk, side_at(ijk) * value.getValue(ijk));
+    mask.setValueOff(ijk);
+    ++extra;
+    const std::size_t head = queue.size();
+    queue.push_back(ijk);
+    spread(head);
+  }
+  return evaluations + extra;
+}
+
+/// Where the surface the winding number implies runs far from the mesh (a cap over a hole), the
+/// narrow band around the mesh does not reach it and the isosurface would end at the band's edge.
+/// A lattice of 8-voxel blocks finds those places: a lattice edge whose ends lie on different
+/// sides (w above / below 0.5) although no mesh passes between them (their distances to the mesh
+/// add up to more than the edge). Those blocks and their neighbours are activated, with values
+/// signed by the winding number and sized by the smaller of the distance to the mesh and the
+/// distance to the w = 0.5 surface, estimated as |w - 0.5| / |grad w|.
+/// 
+/// \return the number of voxels added to the band.
+std::size_t activate_blocks(openvdb::FloatGrid& grid, const std::vector<openvdb::Coord>& blocks,
+                            const FastWindingNumber& winding, double voxel_size, double band);
+
+std::size_t activate_caps(openvdb::FloatGrid& grid, const TriangleSoup& soup, const FastWindingNumber& winding,
+                          double voxel_size, double band) {
+  constexpr int kBlock = 8;
+  const TriangleBVH& bvh = winding.hierarchy();
+  BoundingBox box;
+  for (const Vec3& p : soup.points) box.extend(p);
+  const int margin = static_cast<int>(std::ceil(band)) + kBlock;
+  const openvdb::Coord lo(static_cast<int>(std::floor(box.min.x() / voxel_size)) - margin,
+                          static_cast<int>(std::floor(box.min.y() / voxel_size)) - margin,
+                          static_cast<int>(std::floor(box.min.z() / voxel_size)) - margin);
+  const int nx = static_cast<int>(std::ceil((box.max.x() - box.min.x()) / voxel_size + 2 * margin) / kBlock) + 2;
+  const int ny = static_cast<int>(std::ceil((box.max.y() - box.min.y()) / voxel_size + 2 * margin) / kBlock) + 2;
+  const int nz = static_cast<int>(std::ceil((box.max.z() - box.min.z()) / voxel_size + 2 * margin) / kBlock) + 2;
+  auto lattice_index = [&](int a, int b, int c) { return (static_cast<std::size_t>(c) * ny + b) * nx + a; };
+  auto lattice_point = [&](int a, int b, int c) {
+    return Vec3((lo.x() + kBlock * a) * voxel_size, (lo.y() + kBlock * b) * voxel_size, (lo.z() + kBlock * c) * voxel_size);
+  };
+  const std::size_t count = static_cast<std::size_t>(nx) * ny * nz;
+  std::vector<float> w(count), d(count);
+  tbb::parallel_for(std::size_t(0), count, [&](std::size_t i) {
+    const int a = static_cast<int>(i % nx), b = static_cast<int>((i / nx) % ny), c = static_cast<int>(i / (std::size_t(nx) * ny));
+    const Vec3 p = lattice_point(a, b, c);
+    w[i] = static_cast<float>(winding(p));
+    d[i] = static_cast<float>(std::sqrt(bvh.closest_point(p).squared_distance));
+  });
+  // Blocks (lattice cells) next to an unexplained crossing, dilated by one block.
+  std::vector<char> marked(count, 0);
+  const double edge = kBlock * voxel_size;
+  auto mark_around_edge = [&](int a, int b, int c, int axis) {
+    // The four cells sharing the lattice edge from (a,b,c) along axis, each dilated by one.
+    for (int u = -2; u <= 1; ++u)
+      for (int v = -2; v <= 1; ++v)
+        for (int t = -1; t <= 1; ++t) {
+          int ca = a, cb = b, cc = c;
+          if (axis == 0) { ca += t; cb += u; cc += v; }
+          if (axis == 1) { ca += u; cb += t; cc += v; }
+          if (axis == 2) { ca += u; cb += v; cc += t; }
+          if (ca >= 0 && cb >= 0 && cc >= 0 && ca < nx && cb < ny && cc < nz) marked[lattice_index(ca, cb, cc)] = 1;
+        }
+  };
+  for (int c = 0; c < nz; ++c)
+    for (int b = 0; b < ny; ++b)
+      for (int a = 0; a < nx; ++a) {
+        const std::size_t i = lattice_index(a, b, c);
+        const int step[3][3] = {{1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
+        for (int axis = 0; axis < 3; ++axis) {
+          const int a2 = a + step[axis][0], b2 = b + step[axis][1], c2 = c + step[axis][2];
+          if (a2 >= nx || b2 >= ny || c2 >= nz) continue;
+          const std::size_t j = lattice_index(a2, b2, c2);
+          if ((w[i] > 0.5f) != (w[j] > 0.5f) && d[i] + d[j] > edge) mark_around_edge(a, b, c, axis);
+        }
+      }
+  std::vector<openvdb::Coord> blocks;
+  for (int c = 0; c < nz; ++c)
+    for (int b = 0; b < ny; ++b)
+      for (int a = 0; a < nx; ++a)
+        if (marked[lattice_index(a, b, c)]) blocks.emplace_back(lo.x() + kBlock * a, lo.y() + kBlock * b, lo.z() + kBlock * c);
+  return activate_blocks(grid, blocks, winding, voxel_size, band);
+}
+
+/// Activates every voxel of the given 8^3 blocks (origins in index space) with values signed by
+/// the winding number and sized by the smaller of the distance to the mesh and the distance to the
+/// w = 0.5 surface, estimated as |w - 0.5| / |grad w|. \return the number of voxels added.
+std::size_t activate_blocks(openvdb::FloatGrid& grid, const std::vector<openvdb::Coord>& blocks,
+                            const FastWindingNumber& winding, double voxel_size, double band) {
+  constexpr int kBlock = 8;
+  if (blocks.empty()) return 0;
+  const TriangleBVH& bvh = winding.hierarchy();
+  const float background = static_cast<float>(band * voxel_size);
+  // Values of every voxel of the marked blocks, computed in parallel, written serially.
+  constexpr int kApron = kBlock + 2;
+  std::vector<std::array<float, kBlock * kBlock * kBlock>> values(blocks.size());
+  tbb::parallel_for(std::size_t(0), blocks.size(), [&](std::size_t k) {
+    const openvdb::Coord origin = blocks[k];
+    std::array<double, kApron * kApron * kApron> wn;
+    auto at = [](int x, int y, int z) { return (z * (kBlock + 2) + y) * (kBlock + 2) + x; };
+    for (int z = 0; z < kApron; ++z)
+      for (int y = 0; y < kApron; ++y)
+        for (int x = 0; x < kApron; ++x)
+          wn[at(x, y, z)] = winding(Vec3((origin.x() + x - 1) * voxel_size, (origin.y() + y - 1) * voxel_size,
+                                         (origin.z() + z - 1) * voxel_size));
+    for (int z = 0; z < kBlock; ++z)
+      for (int y = 0; y < kBlock; ++y)
+        for (int x = 0; x < kBlock; ++x) {
+          const Vec3 p((origin.x() + x) * voxel_size, (origin.y() + y) * voxel_size, (origin.z() + z) * voxel_size);
+          const double wc = wn[at(x + 1, y + 1, z + 1)];
+          const Vec3 gradient(wn[at(x + 2, y + 1, z + 1)] - wn[at(x, y + 1, z + 1)], wn[at(x + 1, y + 2, z + 1)] - wn[at(x + 1, y, z + 1)],
+                              wn[at(x + 1, y + 1, z + 2)] - wn[at(x + 1, y + 1, z)]);
+          const double slope = gradient.norm() / (2 * voxel_size);
+          const double to_cap = slope > 0 ? std::abs(wc - 0.5) / slope : background;
+          const double to_mesh = std::sqrt(bvh.closest_point(p, background).squared_distance);
+          const double magnitude = std::max(std::min({to_cap, to_mesh, double(background)}), 1e-6 * voxel_size);
+          values[k][(z * kBlock + y) * kBlock + x] = static_cast<float>(wc > 0.5 ? -magnitude : magnitude);
+        }
+  });
+  std::size_t added = 0;
+  auto accessor = grid.getAccessor();
+  for (std::size_t k = 0; k < blocks.size(); ++k)
+    for (int z = 0; z < kBlock; ++z)
+      for (int y = 0; y < kBlock; ++y)
+        for (int x = 0; x < kBlock; ++x) {
+          const openvdb::Coord ijk = blocks[k].offsetBy(x, y, z);
+          added += !accessor.isValueOn(ijk);
+          accessor.setValueOn(ijk, values[k][(z * kBlock + y) * kBlock + x]);
+        }
+  return added;
+}
+
+/// Origins of the 8^3 blocks (and their neighbours) holding an open edge of the isosurface.
+std::vector<openvdb::Coord> blocks_around_open_edges(const openvdb::FloatGrid& grid) {
+  std::vector<openvdb::Vec3s> points;
+  std::vector<openvdb::Vec3I> triangles;
+  std::vector<openvdb::Vec4I> quads;
+  openvdb::tools::volumeToMesh(grid, points, triangles, quads, 0.0, 0.0);
+  std::vector<std::pair<Index, Index>> edges;
+  auto add = [&](Index a, Index b) { edges.emplace_back(std::min(a, b), std::max(a, b)); };
+  for (const auto& t : triangles)
+    for (int k = 0; k < 3; ++k) add(t[k], t[(k + 1) % 3]);
+  for (const auto& q : quads)
+    for (int k = 0; k < 4; ++k) add(q[k], q[(k + 1) % 4]);
+  std::sort(edges.begin(), edges.end());
+  std::vector<openvdb::Coord> blocks;
+  const openvdb::math::Transform& xform = grid.constTransform();
+  for (std::size_t i = 0; i < edges.size();) {
+    std::size_t j = i + 1;
+    while (j < edges.size() && edges[j] == edges[i]) ++j;
+    if (j - i == 1) {
+      const openvdb::Coord ijk = xform.worldToIndexCellCentered(openvdb::Vec3d(points[edges[i].first]));
+      const openvdb::Coord origin(ijk.x() & ~7, ijk.y() & ~7, ijk.z() & ~7);
+      for (int dz = -8; dz <= 8; dz += 8)
+        for (int dy = -8; dy <= 8; dy += 8)
+          for (int dx = -8; dx <= 8; dx += 8) blocks.push_back(origin.offsetBy(dx, dy, dz));
+    }
+    i = j;
+  }
+  std::sort(blocks.begin(), blocks.end());
+  blocks.erase(std::unique(blocks.begin(), blocks.end()), blocks.end());
+  return blocks;
+}
+
+}  // namespace
+
+LevelSet::LevelSet() : impl(std::make_unique<Impl>()) {}
+LevelSet::~LevelSet() = default;
+LevelSet::LevelSet(LevelSet&&) noexcept = default;
+LevelSet& LevelSet::operator=(LevelSet&&) noexcept = default;
+
+double LevelSet::voxel_size() const { return impl->grid ? impl->grid->voxelSize().x() : 0.0; }
+std::size_t LevelSet::active_voxels() const { return impl->grid ? impl->grid->activeVoxelCount() : 0; }
+std::size_t LevelSet::memory_bytes() const { return impl->grid ? impl->grid->memUsage() : 0; }
+
+bool LevelSet::empty() const {
+  if (!impl->grid) return true;
+  for (auto it = impl->grid->cbeginValueAll(); it; ++it)
+    if (*it < 0) return false;
+  return true;
+}
+
+double LevelSet::enclosed_volume() const {
+  if (!impl->grid || empty()) return 0.0;
+  return openvdb::tools::levelSetVolume(*impl->grid, true);
+}
+
+LevelSet LevelSet::copy() const { return wrap(impl->grid ? impl->grid->deepCopy() : nullptr); }
+
+LevelSet voxelize(const TriangleSoup& soup, double voxel_size, double band_voxels, VoxelizeStats* stats) {
+  initialize_openvdb();
+  const auto xform = openvdb::math::Transform::createLinearTransform(voxel_size);
+  auto t0 = Clock::now();
+  openvdb::FloatGrid::Ptr grid = unsigned_band(soup, *xform, band_voxels, false);
+  const double distance_seconds = seconds_since(t0);
+
+  // Sign from the winding number where the surface may pass between neighbouring voxels (closer
+  // than one voxel to the mesh), in parallel over leaves; see sign_band for the rest.
+  t0 = Clock::now();
+  const FastWindingNumber winding(soup.points, soup.triangles);
+  const std::size_t evaluated = sign_band(*grid, winding, voxel_size);
+  const std::size_t cap_voxels = activate_caps(*grid, soup, winding, voxel_size, band_voxels);
+  grid->setGridClass(openvdb::GRID_LEVEL_SET);
+  // Inactive tiles and voxels take the sign of the band around them.
+  openvdb::tools::signedFloodFill(grid->tree());
+  // Where the isosurface still ends (a cap the lattice missed, passing next to inactive voxels),
+  // activate the blocks around its open edges and try again.
+  std::size_t repair_voxels = 0;
+  for (int round = 0; round < 6; ++round) {
+    const std::vector<openvdb::Coord> blocks = blocks_around_open_edges(*grid);
+    if (blocks.empty()) break;
+    repair_voxels += activate_blocks(*grid, blocks, winding, voxel_size, band_voxels);
+    openvdb::tools::signedFloodFill(grid->tree());
+  }
+  const double sign_seconds = seconds_since(t0);
+  if (stats) {
+    stats->active_voxels = grid->activeVoxelCount();
+    stats->distance_seconds = distance_seconds;
+    stats->sign_seconds = sign_seconds;
+    stats->cap_voxels = cap_voxels + repair_voxels;
+    stats->winding_evaluations = evaluated;
+  }
+  return wrap(grid);
+}
+
+LevelSet voxelize_with_flood_fill_sign(const TriangleSoup& soup, double voxel_size, double band_voxels) {
+  initialize_openvdb();
+  const auto xform = openvdb::math::Transform::createLinearTransform(voxel_size);
+  openvdb::FloatGrid::Ptr grid = unsigned_band(soup, *xform, band_voxels, true);
+  grid->setGridClass(openvdb::GRID_LEVEL_SET);
+  return wrap(grid);
+}
+
+std::size_t estimate_voxelize_bytes(double surface_area, double voxel_size, double band_voxels) {
+  // Active voxels: the band's two sides over the surface, with margin for curvature and corners.
+  const double voxels = 1.5 * (2.0 * band_voxels + 1.0) * surface_area / (voxel_size * voxel_size);
+  // ~4 bytes per value in partly filled 8^3 leaves (x4 fill factor), plus meshToVolume's
+  // intermediate index and mask grids.
+  return static_cast<std::size_t>(voxels * 40.0) + (std::size_t(64) << 20);
+}
+
+namespace {
+
+/// b in a's voxels: a deep copy when the transforms agree, a level-set rebuild otherwise.
+openvdb::FloatGrid::Ptr matched_copy(const openvdb::FloatGrid& a, const openvdb::FloatGrid& b) {
+  if (a.constTransform() == b.constTransform()) return b.deepCopy();
+  openvdb::FloatGrid::Ptr out = openvdb::FloatGrid::create(a.background());
+  out->setTransform(a.constTransform().copy());
+  out->setGridClass(openvdb::GRID_LEVEL_SET);
+  openvdb::tools::resampleToMatch<openvdb::tools::BoxSampler>(b, *out);
+  return out;
+}
+
+}  // namespace
+
+void csg_union(LevelSet& a, const LevelSet& b) {
+  auto other = matched_copy(*a.impl->grid, *b.impl->grid);
+  openvdb::tools::csgUnion(*a.impl->grid, *other);
+}
+
+void csg_intersection(LevelSet& a, const LevelSet& b) {
+  auto other = matched_copy(*a.impl->grid, *b.impl->grid);
+  openvdb::tools::csgIntersection(*a.impl->grid, *other);
+}
+
+void csg_difference(LevelSet& a, const LevelSet& b, double clearance) {
+  auto other = matched_copy(*a.impl->grid, *b.impl->grid);
+  if (clearance > 0) {
+    // Grow b by the clearance: inside the narrow band a signed distance shifts exactly.
+    const float shift = static_cast<float>(clearance);
+    openvdb::tree::LeafManager<openvdb::FloatTree> leaves(other->tree());
+    leaves.foreach([&](openvdb::FloatTree::LeafNodeType& leaf, std::size_t) {
+      for (auto it = leaf.beginValueOn(); it; ++it) it.setValue(*it - shift);
+    });
+  }
+  openvdb::tools::csgDifference(*a.impl->grid, *other);
+}
+
+TriangleSoup extract_isosurface(const LevelSet& level_set, double adaptivity) {
+  TriangleSoup soup;
+  if (!level_set.impl->grid) return soup;
+  std::vector<openvdb::Vec3s> points;
+  std::vector<openvdb::Vec3I> triangles;
+  std::vector<openvdb::Vec4I> quads;
+  openvdb::tools::volumeToMesh(*level_set.impl->grid, points, triangles, quads, 0.0, adaptivity);
+  soup.points.reserve(points.size());
+  for (const auto& p : points) soup.points.emplace_back(p.x(), p.y(), p.z());
+  soup.triangles.reserve(triangles.size() + 2 * quads.size());
+  for (const auto& t : triangles) soup.triangles.push_back({t[0], t[1], t[2]});
+  for (const auto& q : quads) {
+    const double d02 = (soup.points[q[0]] - soup.points[q[2]]).squaredNorm();
+    const double d13 = (soup.points[q[1]] - soup.points[q[3]]).squaredNorm();
+    if (d02 <= d13) {
+      soup.triangles.push_back({q[0], q[1], q[2]});
+      soup.triangles.push_back({q[0], q[2], q[3]});
+    } else {
+      soup.triangles.push_back({q[0], q[1], q[3]});
+      soup.triangles.push_back({q[1], q[2], q[3]});
+    }
+  }
+  // Outward orientation: positive enclosed volume.
+  double volume6 = 0;
+  for (const Triangle& t : soup.triangles)
+    volume6 += soup.points[t[0]].dot(soup.points[t[1]].cross(soup.points[t[2]]));
+  if (volume6 < 0)
+    for (Triangle& t : soup.triangles) std::swap(t[1], t[2]);
+  return soup;
+}
+
+}  // namespace simready::sdf

@@ -1,0 +1,135 @@
+// Stage 1 end to end: `convert` on our example and on real models, and its command-line contract.
+#include "simready/io/read_mesh.hpp"
+#include "simready/mesh/inspect.hpp"
+#include "simready/pipeline/convert.hpp"
+#include "test_support.hpp"
+
+#include <nlohmann/json.hpp>
+
+namespace fs = std::filesystem;
+using simready::test::run_cli;
+using simready::test::scratch_dir;
+
+namespace {
+
+const std::string kExample = std::string(SIMREADY_EXAMPLES_DIR) + "/capsules.obj";
+
+/// Asserts every figure that makes a converted part simulation ready.
+void expect_simulation_ready(const nlohmann::json& report) {
+  ASSERT_TRUE(report.contains("parts"));
+  EXPECT_EQ(report["total"]["intersecting_pairs_between_parts"], 0);
+  EXPECT_TRUE(report["total"]["simulation_ready"].get<bool>());
+  for (const auto& p : report["parts"]) {
+    SCOPED_TRACE(p["name"].get<std::string>());
+    const auto& v = p["verification"];
+    EXPECT_EQ(v["boundary_edges"], 0);
+    EXPECT_EQ(v["non_manifold_edges"], 0);
+    EXPECT_EQ(v["non_manifold_vertices"], 0);
+    EXPECT_EQ(v["inconsistently_oriented_edges"], 0);
+    EXPECT_EQ(v["degenerate_triangles"], 0);
+    EXPECT_EQ(v["self_intersecting_pairs"], 0);
+    EXPECT_EQ(v["intersecting_pairs_with_other_parts"], 0);
+    EXPECT_TRUE(v["oriented_outward"].get<bool>());
+    EXPECT_TRUE(v["tetgen"]["accepted"].get<bool>()) << v["tetgen"]["message"];
+  }
+}
+
+nlohmann::json convert_model(const std::string& path, simready::pipeline::ConvertOptions options = {}) {
+  const simready::Mesh mesh = simready::io::read_mesh(path);
+  const auto result = simready::pipeline::convert(mesh, options);
+  for (const auto& f : result.failures) ADD_FAILURE() << f;
+  return result.report;
+}
+
+}  // namespace
+
+TEST(Convert, ExampleCapsulesBecomeTwoDisjointClosedParts) {
+  const fs::path dir = scratch_dir();
+  const std::string out = (dir / "out.obj").string(), report = (dir / "report.json").string();
+  const auto r = run_cli("convert '" + kExample + "' -o '" + out + "' --report '" + report + "' -q");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const nlohmann::json j = nlohmann::json::parse(simready::test::read_text(report));
+  expect_simulation_ready(j);
+  ASSERT_EQ(j["parts"].size(), 2u);
+  EXPECT_EQ(j["parts"][0]["name"], "capsule_a");
+  // The output file holds both parts as groups, with the material, and inspects clean.
+  const simready::Mesh m = simready::io::read_mesh(out);
+  const simready::InspectReport ins = simready::inspect(m, out);
+  EXPECT_EQ(ins.parts.size(), 2u);
+  EXPECT_EQ(ins.total.topology.boundary_edges, 0u);
+  EXPECT_EQ(ins.total.intersecting_pairs_with_other_parts, 0u);
+  EXPECT_EQ(ins.total.self_intersecting_pairs, 0u);
+  ASSERT_EQ(m.material_names.size(), 1u);
+  EXPECT_EQ(m.material_names[0], "skin");
+  EXPECT_EQ(m.material_libraries, std::vector<std::string>{"capsules.mtl"});
+  // The hole of capsule_b is closed: one component per part, genus 0.
+  EXPECT_EQ(ins.parts[1].topology.components, 1u);
+  EXPECT_EQ(ins.parts[1].topology.genus, 0);
+}
+
+TEST(Convert, MergeAllGivesOneSurface) {
+  simready::pipeline::ConvertOptions o;
+  o.merge = simready::pipeline::MergeMode::all;
+  o.resolution = 96;
+  const nlohmann::json j = convert_model(kExample, o);
+  expect_simulation_ready(j);
+  ASSERT_EQ(j["parts"].size(), 1u);
+  EXPECT_EQ(j["parts"][0]["name"], "merged");
+  EXPECT_EQ(j["parts"][0]["verification"]["components"], 1);
+}
+
+TEST(Convert, CsgDifferenceAndPriority) {
+  simready::pipeline::ConvertOptions o;
+  o.resolution = 96;
+  o.priority = {"capsule_b", "capsule_a"};  // b keeps its shape, a is cut back
+  const nlohmann::json j = convert_model(kExample, o);
+  expect_simulation_ready(j);
+  EXPECT_EQ(j["parts"][0]["name"], "capsule_b");
+  const double va = j["parts"][1]["verification"]["enclosed_volume"], vb = j["parts"][0]["verification"]["enclosed_volume"];
+  EXPECT_LT(va, vb);  // same capsules: the one cut back is smaller
+}
+
+TEST(ConvertCli, BadOptionsExitWith2AndWriteNothing) {
+  const fs::path dir = scratch_dir();
+  const std::string out = (dir / "out.obj").string();
+  auto r = run_cli("convert '" + kExample + "' -o '" + (dir / "out.stl").string() + "'");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("output must be an .obj or .ply file"), std::string::npos) << r.err;
+  r = run_cli("convert '" + kExample + "' -o '" + out + "' --resolution 64 --voxel-size 0.1");
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  r = run_cli("convert '" + kExample + "' -o '" + out + "' --csg 'capsule_a-nothere'");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("no part named 'nothere'"), std::string::npos) << r.err;
+  r = run_cli("convert '" + kExample + "' -o '" + out + "' --csg 'a/b'");
+  EXPECT_EQ(r.exit_code, 2);
+  r = run_cli("convert '" + kExample + "' -o '" + out + "' --resolution 4000 --max-memory 0.01");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("--max-memory"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("capsule_a"), std::string::npos) << r.err;
+  r = run_cli("convert '" + (dir / "missing.obj").string() + "' -o '" + out + "'");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_FALSE(fs::exists(out));
+  EXPECT_TRUE(fs::is_empty(dir)) << "nothing may be left in the output folder";
+}
+
+// Real models, default settings (resolution 256): every part must come out simulation ready.
+class ConvertRealModel : public ::testing::TestWithParam<const char*> {};
+
+TEST_P(ConvertRealModel, EveryPartIsSimulationReady) {
+  SIMREADY_REQUIRE_MODEL(path, GetParam());
+  expect_simulation_ready(convert_model(path));
+}
+
+INSTANTIATE_TEST_SUITE_P(Data, ConvertRealModel,
+                         ::testing::Values("classic_uv/spot_triangulated.obj", "classic_uv/bob_tri.obj",
+                                           "anatomical_nouv/cgal_femur.off", "anatomical_nouv/sofa_liver_coarse.obj",
+                                           "anatomical_nouv/cgal_bones.off", "anatomical_uv/sofa_tongue.obj",
+                                           "broken_nouv/cgal_elephant-with-holes.off",
+                                           "broken_nouv/openscad_issue1580-back-to-back.stl",
+                                           "broken_uv/sofa_frog_body.obj", "broken_nouv/manifold_self_intersectA.obj"),
+                         [](const auto& info) {
+                           std::string s = fs::path(info.param).stem().string();
+                           for (char& c : s)
+                             if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
+                           return s;
+                         });

@@ -1,0 +1,202 @@
+// Stage 1 building blocks: robust signed distance fields, CSG between parts, isosurfaces, TetGen.
+#include "simready/error.hpp"
+#include "simready/mesh/intersections.hpp"
+#include "simready/mesh/orientation.hpp"
+#include "simready/mesh/topology.hpp"
+#include "simready/mesh/triangle_bvh.hpp"
+#include "simready/sdf/level_set.hpp"
+#include "simready/tet/tetgen_check.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <map>
+
+using simready::Index;
+using simready::Triangle;
+using simready::Vec3;
+using simready::sdf::TriangleSoup;
+
+namespace {
+
+const double kPi = std::acos(-1.0);
+
+/// Icosphere by subdivision: closed, outward, well shaped.
+TriangleSoup icosphere(const Vec3& center, double radius, int levels) {
+  const double t = (1.0 + std::sqrt(5.0)) / 2.0;
+  TriangleSoup s;
+  s.points = {{-1, t, 0}, {1, t, 0}, {-1, -t, 0}, {1, -t, 0}, {0, -1, t}, {0, 1, t},
+              {0, -1, -t}, {0, 1, -t}, {t, 0, -1}, {t, 0, 1}, {-t, 0, -1}, {-t, 0, 1}};
+  s.triangles = {{0, 11, 5}, {0, 5, 1}, {0, 1, 7}, {0, 7, 10}, {0, 10, 11}, {1, 5, 9}, {5, 11, 4},
+                 {11, 10, 2}, {10, 7, 6}, {7, 1, 8}, {3, 9, 4}, {3, 4, 2}, {3, 2, 6}, {3, 6, 8},
+                 {3, 8, 9}, {4, 9, 5}, {2, 4, 11}, {6, 2, 10}, {8, 6, 7}, {9, 8, 1}};
+  for (auto& p : s.points) p.normalize();
+  for (int l = 0; l < levels; ++l) {
+    std::map<std::pair<Index, Index>, Index> mid;
+    auto midpoint = [&](Index a, Index b) {
+      const auto key = std::make_pair(std::min(a, b), std::max(a, b));
+      auto it = mid.find(key);
+      if (it != mid.end()) return it->second;
+      s.points.push_back((s.points[a] + s.points[b]).normalized());
+      return mid[key] = static_cast<Index>(s.points.size() - 1);
+    };
+    std::vector<Triangle> next;
+    for (const Triangle& tri : s.triangles) {
+      const Index a = midpoint(tri[0], tri[1]), b = midpoint(tri[1], tri[2]), c = midpoint(tri[2], tri[0]);
+      next.push_back({tri[0], a, c});
+      next.push_back({tri[1], b, a});
+      next.push_back({tri[2], c, b});
+      next.push_back({a, b, c});
+    }
+    s.triangles = std::move(next);
+  }
+  for (auto& p : s.points) p = center + radius * p;
+  return s;
+}
+
+TriangleSoup merged(const TriangleSoup& a, const TriangleSoup& b) {
+  TriangleSoup s = a;
+  const Index offset = static_cast<Index>(s.points.size());
+  s.points.insert(s.points.end(), b.points.begin(), b.points.end());
+  for (Triangle t : b.triangles) {
+    for (Index& p : t) p += offset;
+    s.triangles.push_back(t);
+  }
+  return s;
+}
+
+double enclosed_volume(const TriangleSoup& s) {
+  double v = 0;
+  for (const Triangle& t : s.triangles) v += s.points[t[0]].dot(s.points[t[1]].cross(s.points[t[2]]));
+  return v / 6.0;
+}
+
+void expect_closed_manifold(const TriangleSoup& s, std::size_t components) {
+  const simready::TopologyStats t = simready::analyze_topology(s.triangles, s.points.size());
+  EXPECT_GT(s.triangles.size(), 0u);
+  EXPECT_EQ(t.boundary_edges, 0u);
+  EXPECT_EQ(t.non_manifold_edges, 0u);
+  EXPECT_EQ(t.non_manifold_vertices, 0u);
+  EXPECT_EQ(t.inconsistent_edges, 0u);
+  EXPECT_EQ(t.components, components);
+  EXPECT_GT(enclosed_volume(s), 0.0);
+}
+
+}  // namespace
+
+TEST(LevelSet, ClosedSphereRoundTripsItsVolume) {
+  const TriangleSoup sphere = icosphere(Vec3::Zero(), 1.0, 4);
+  const auto ls = simready::sdf::voxelize(sphere, 2.0 / 64);
+  const TriangleSoup iso = simready::sdf::extract_isosurface(ls);
+  expect_closed_manifold(iso, 1);
+  EXPECT_NEAR(enclosed_volume(iso), enclosed_volume(sphere), 0.01 * enclosed_volume(sphere));
+  EXPECT_NEAR(ls.enclosed_volume(), enclosed_volume(sphere), 0.02 * enclosed_volume(sphere));
+  EXPECT_TRUE(simready::intersecting_triangle_pairs(iso.points, iso.triangles).empty());
+}
+
+TEST(LevelSet, WindingNumberSignClosesHolesAndIgnoresFlippedFaces) {
+  TriangleSoup broken = icosphere(Vec3::Zero(), 1.0, 4);
+  const double full_volume = enclosed_volume(broken);
+  // A hole: drop every triangle whose centroid is near the north pole; flip every 10th of the rest.
+  std::vector<Triangle> kept;
+  for (std::size_t i = 0; i < broken.triangles.size(); ++i) {
+    Triangle t = broken.triangles[i];
+    const Vec3 c = (broken.points[t[0]] + broken.points[t[1]] + broken.points[t[2]]) / 3.0;
+    if (c.z() > 0.9) continue;
+    if (i % 10 == 0) std::swap(t[1], t[2]);
+    kept.push_back(t);
+  }
+  broken.triangles = kept;
+  // The winding number counts orientation: flipped faces are repaired first, as the pipeline does.
+  const simready::OrientationRepair repair = simready::orient_consistently(broken.points, broken.triangles);
+  EXPECT_GT(repair.flipped_in_patches, 0u);
+  const TriangleSoup iso = simready::sdf::extract_isosurface(simready::sdf::voxelize(broken, 2.0 / 64));
+  expect_closed_manifold(iso, 1);
+  // The hole is capped near where the sphere was: the volume stays within a few percent.
+  EXPECT_NEAR(enclosed_volume(iso), full_volume, 0.03 * full_volume);
+}
+
+TEST(LevelSet, OverlappingAndNestedShellsOfOnePartBecomeOneSolid) {
+  const TriangleSoup a = icosphere(Vec3(-0.4, 0, 0), 1.0, 3), b = icosphere(Vec3(0.4, 0, 0), 1.0, 3);
+  const TriangleSoup inner = icosphere(Vec3(-0.4, 0, 0), 0.5, 3);
+  const TriangleSoup iso = simready::sdf::extract_isosurface(simready::sdf::voxelize(merged(merged(a, b), inner), 0.04));
+  expect_closed_manifold(iso, 1);  // the inner shell (winding number 2 inside) is not a surface
+  EXPECT_TRUE(simready::intersecting_triangle_pairs(iso.points, iso.triangles).empty());
+}
+
+TEST(LevelSet, DifferenceWithClearanceLeavesAGap) {
+  const TriangleSoup a = icosphere(Vec3(-0.5, 0, 0), 1.0, 4), b = icosphere(Vec3(0.5, 0, 0), 1.0, 4);
+  const double voxel = 0.03, clearance = 0.05;
+  auto la = simready::sdf::voxelize(a, voxel);
+  const auto lb = simready::sdf::voxelize(b, voxel * 1.3);  // different voxels: b is resampled to a's
+  simready::sdf::csg_difference(la, lb, clearance);
+  const TriangleSoup iso_a = simready::sdf::extract_isosurface(la);
+  const TriangleSoup iso_b = simready::sdf::extract_isosurface(lb);
+  expect_closed_manifold(iso_a, 1);
+  // Every point of the cut a keeps at least (almost) the clearance from b's surface.
+  const simready::TriangleBVH tree_b(iso_b.points, iso_b.triangles);
+  double closest = 1e9;
+  for (const Vec3& p : iso_a.points) closest = std::min(closest, std::sqrt(tree_b.closest_point(p).squared_distance));
+  EXPECT_GT(closest, 0.5 * clearance);
+  EXPECT_LT(closest, clearance + 2 * voxel);
+}
+
+TEST(LevelSet, UnionAndIntersection) {
+  const TriangleSoup a = icosphere(Vec3(-0.5, 0, 0), 1.0, 3), b = icosphere(Vec3(0.5, 0, 0), 1.0, 3);
+  auto u = simready::sdf::voxelize(a, 0.04);
+  auto i = u.copy();
+  const auto lb = simready::sdf::voxelize(b, 0.04);
+  simready::sdf::csg_union(u, lb);
+  simready::sdf::csg_intersection(i, lb);
+  // Two unit spheres 1 apart: lens volume = pi (4 + 1) (2 - 1)^2 / 12 ... = 5 pi / 12.
+  const double sphere = 4.0 / 3.0 * kPi, lens = 5.0 * kPi / 12.0;
+  EXPECT_NEAR(u.enclosed_volume(), 2 * sphere - lens, 0.03 * (2 * sphere - lens));
+  EXPECT_NEAR(i.enclosed_volume(), lens, 0.05 * lens);
+}
+
+TEST(LevelSet, ThinSheetVanishes) {
+  // An open square: it encloses nothing, so its winding number never passes 0.5.
+  TriangleSoup sheet;
+  sheet.points = {{0, 0, 0.0123}, {1, 0, 0.0123}, {1, 1, 0.0123}, {0, 1, 0.0123}};  // off the voxel centres
+  sheet.triangles = {{0, 1, 2}, {0, 2, 3}};
+  const auto ls = simready::sdf::voxelize(sheet, 0.02);
+  EXPECT_TRUE(ls.empty());
+  EXPECT_TRUE(simready::sdf::extract_isosurface(ls).triangles.empty());
+}
+
+TEST(LevelSet, MemoryEstimateGrowsWithResolution) {
+  const double area = 4 * kPi;
+  const double base = static_cast<double>(simready::sdf::estimate_voxelize_bytes(area, 1e6));  // fixed part only
+  const double fine = simready::sdf::estimate_voxelize_bytes(area, 0.001) - base;
+  const double coarse = simready::sdf::estimate_voxelize_bytes(area, 0.01) - base;
+  EXPECT_NEAR(fine / coarse, 100.0, 1.0);  // voxel count grows with the square of the resolution
+}
+
+TEST(Tetgen, AcceptsAClosedSphereAndRefusesIntersectingShells) {
+  const TriangleSoup sphere = icosphere(Vec3::Zero(), 1.0, 2);
+  const auto ok = simready::tet::tetgen_accepts(sphere.points, sphere.triangles);
+  EXPECT_TRUE(ok.accepted) << ok.message;
+  EXPECT_GT(ok.tetrahedra, 0u);
+  const TriangleSoup crossing = merged(sphere, icosphere(Vec3(0.5, 0, 0), 1.0, 2));
+  const auto bad = simready::tet::tetgen_accepts(crossing.points, crossing.triangles);
+  EXPECT_FALSE(bad.accepted);
+  EXPECT_NE(bad.message.find("ntersect"), std::string::npos) << bad.message;
+}
+
+TEST(Orientation, RepairsFlippedFacesInvertedShellsAndKeepsCavities) {
+  TriangleSoup outer = icosphere(Vec3::Zero(), 1.0, 3);
+  TriangleSoup cavity = icosphere(Vec3::Zero(), 0.5, 2);
+  for (Triangle& t : cavity.triangles) std::swap(t[1], t[2]);  // a cavity faces inwards
+  TriangleSoup inverted = icosphere(Vec3(3, 0, 0), 0.5, 2);
+  for (Triangle& t : inverted.triangles) std::swap(t[1], t[2]);  // an outer shell modelled inside out
+  TriangleSoup all = merged(merged(outer, cavity), inverted);
+  for (std::size_t i = 0; i < outer.triangles.size(); i += 7) std::swap(all.triangles[i][1], all.triangles[i][2]);
+  const simready::OrientationRepair r = simready::orient_consistently(all.points, all.triangles);
+  EXPECT_EQ(r.flipped_in_patches, (outer.triangles.size() + 6) / 7);
+  EXPECT_EQ(r.inverted_components, 1u);
+  EXPECT_EQ(r.cavities_kept, 1u);
+  EXPECT_EQ(simready::analyze_topology(all.triangles, all.points.size()).inconsistent_edges, 0u);
+  // Outer sphere minus cavity plus the turned-around sphere.
+  const double expected = 4.0 / 3.0 * kPi * (1.0 - 0.125 + 0.125);
+  EXPECT_NEAR(enclosed_volume(all), expected, 0.05 * expected);
+}
