@@ -19,8 +19,12 @@ configure: deps $(BUILD)/build.ninja
 build: configure
 	cmake --build $(BUILD) -j$(JOBS)
 
+# The main job on our example: its defects, then the conversion into simulation-ready parts.
 run: build
 	./$(BUILD)/simready inspect examples/capsules.obj
+	mkdir -p $(BUILD)/example
+	./$(BUILD)/simready convert examples/capsules.obj -o $(BUILD)/example/capsules_simready.obj \
+	  --report $(BUILD)/example/capsules_report.json
 
 test: build
 	cd $(BUILD) && ctest --output-on-failure -j$(JOBS)

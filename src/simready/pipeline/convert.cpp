@@ -172,18 +172,28 @@ double default_edge_length(const Part& part) {
 /// contact_scale the edge length next to other parts.
 sdf::TriangleSoup remesh_part(Part& part, const ConvertOptions& options, double scale, double contact_scale) {
   const double uniform = scale * (options.edge_length > 0 ? options.edge_length : default_edge_length(part));
-  if (options.adaptive && part.sizing.empty()) {
+  // Sizing field: adaptive on request; by default the uniform length, refined only where the
+  // surface curves too much for it (chord error above 5% of the length, so the paper's RSD stays
+  // under 0.1, or above a quarter voxel, the isosurface's own accuracy); an explicit
+  // --edge-length is taken as it is.
+  const bool curvature_limited = options.adaptive || options.edge_length <= 0;
+  if (curvature_limited && part.sizing.empty()) {
+    const double base = options.edge_length > 0 ? options.edge_length : default_edge_length(part);
     const double min_len = options.min_edge_length > 0 ? options.min_edge_length : part.voxel_size;
-    const double max_len = options.max_edge_length > 0 ? options.max_edge_length : 4.0 * uniform;
-    const double tol = options.tolerance > 0 ? options.tolerance : 0.1 * part.voxel_size;
-    part.sizing = curvature_sizing(part.isosurface.points, part.isosurface.triangles, tol, min_len, std::max(min_len, max_len),
-                                   options.gradation);
+    const double max_len = options.adaptive ? (options.max_edge_length > 0 ? options.max_edge_length : 4.0 * base) : base;
+    const double tol = options.adaptive ? (options.tolerance > 0 ? options.tolerance : 0.1 * part.voxel_size) : std::min(0.05 * base, 0.25 * part.voxel_size);
+    part.sizing = curvature_sizing(part.isosurface.points, part.isosurface.triangles, tol, std::min(min_len, max_len),
+                                   max_len, options.gradation);
   }
   const TriangleBVH& iso = *part.iso_tree;
   const TriangleBVH& source = *part.source_tree;
-  const double trust = 0.5 * part.voxel_size;
-  // Projection: onto the source where it is the surface the isosurface approximates (close and
-  // parallel, either orientation), else onto the isosurface.
+  const double clearance = options.clearance >= 0 ? options.clearance : part.voxel_size;
+  // Projection: onto the source where it is the surface the isosurface approximates, else onto
+  // the isosurface. Trusted: within 2 voxels (marching cubes rounds sharp and thin features by up
+  // to about one), facing the same way within 60 degrees (the source was oriented consistently,
+  // so the far side of a thin sheet faces the other way), and not into the clearance of a
+  // neighbouring part (next to a cut, the part's own source runs inside its neighbour).
+  const double trust = 2.0 * part.voxel_size;
   auto project = [&](const Vec3& x) -> Vec3 {
     const TriangleBVH::Hit on_iso = iso.closest_point(x);
     if (!options.project_onto_source) return on_iso.point;
@@ -192,10 +202,10 @@ sdf::TriangleSoup remesh_part(Part& part, const ConvertOptions& options, double 
     const Vec3 n_iso = triangle_normal(part.isosurface.points, part.isosurface.triangles[on_iso.triangle]);
     const Vec3 n_src = triangle_normal(part.source.points, part.source.triangles[on_source.triangle]);
     const double ni = n_iso.norm(), ns = n_src.norm();
-    if (ni == 0 || ns == 0) return on_iso.point;
-    return std::abs(n_iso.dot(n_src)) >= 0.9 * ni * ns ? on_source.point : on_iso.point;
+    if (ni == 0 || ns == 0 || n_iso.dot(n_src) < 0.5 * ni * ns) return on_iso.point;
+    if (part.contact_tree && part.contact_tree->closest_point(on_source.point, clearance).triangle != kNone) return on_iso.point;
+    return on_source.point;
   };
-  const double clearance = options.clearance >= 0 ? options.clearance : part.voxel_size;
   const double contact_length = contact_scale * std::max(2.0 * part.voxel_size, 0.0);
   auto target_length = [&](const Vec3& x) -> double {
     double length = uniform;
@@ -231,6 +241,7 @@ sdf::TriangleSoup remesh_part(Part& part, const ConvertOptions& options, double 
   part.report["remesh"] = {{"target_edge_length", uniform},
                            {"contact_edge_length", part.contact_tree ? nlohmann::json(contact_length) : nlohmann::json(nullptr)},
                            {"adaptive", options.adaptive},
+                           {"curvature_limited", curvature_limited},
                            {"iterations", stats.iterations},
                            {"splits", stats.splits},
                            {"collapses", stats.collapses},
@@ -480,12 +491,22 @@ ConvertResult convert(const Mesh& source, const ConvertOptions& options) {
   for (std::size_t i = 0; i < kept.size(); ++i) {
     Part& part = *kept[i];
     progress("remesh", part.name, double(i) / kept.size());
-    double scale = 1.0;
-    bool ok = process(part, scale, 1.0);
-    for (int attempt = 0; !ok && attempt < 2; ++attempt) {
-      scale *= 0.5;
-      part.warnings.push_back(fmt::format("remeshed again at {:.2g} x the edge length: the first result was not simulation ready", scale));
-      ok = process(part, scale, scale);
+    bool ok = process(part, 1.0, 1.0);
+    if (!ok) {
+      part.warnings.push_back("remeshed again at half the edge length: the first result was not simulation ready (" +
+                              part.failures.front() + ")");
+      ok = process(part, 0.5, 0.5);
+    }
+    if (!ok) {
+      // Last resort: the isosurface itself, closed and free of self-intersections by construction,
+      // with poorer triangles than a remesh.
+      part.warnings.push_back("kept the unremeshed isosurface: remeshing did not give a simulation-ready surface (" +
+                              part.failures.front() + ")");
+      part.result = part.isosurface;
+      part.report["remesh"]["fallback"] = "isosurface";
+      const auto t_verify = Clock::now();
+      verify_part(part, options.run_tetgen, &tetgen_seconds);
+      verify_seconds += seconds_since(t_verify);
     }
   }
   // Between parts: parts whose triangles still meet are remeshed finer near their contact.

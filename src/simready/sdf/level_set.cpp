@@ -1,6 +1,7 @@
 #include "simready/sdf/level_set.hpp"
 
 #include "simready/mesh/triangle_bvh.hpp"
+#include "simready/mesh/weld.hpp"
 #include "simready/sdf/winding_number.hpp"
 
 #include <openvdb/openvdb.h>
@@ -429,6 +430,27 @@ TriangleSoup extract_isosurface(const LevelSet& level_set, double adaptivity) {
     } else {
       soup.triangles.push_back({q[0], q[1], q[3]});
       soup.triangles.push_back({q[1], q[2], q[3]});
+    }
+  }
+  // Marching cubes can emit coincident vertices (crossings at a voxel corner), leaving zero-area
+  // triangles: merge them and drop the triangles that collapse to an edge, whose neighbours then
+  // meet directly; unless merging joins two sheets at a point (a non-manifold result).
+  {
+    Mesh m;
+    m.points = soup.points;
+    m.part_names = {"isosurface"};
+    for (const Triangle& t : soup.triangles) m.add_face(t.data(), nullptr, 3, 0, kNone);
+    if (weld_points(m) > 0) {
+      std::vector<Triangle> kept;
+      for (std::size_t f = 0; f < m.num_faces(); ++f) {
+        const Triangle t{m.corner_point[3 * f], m.corner_point[3 * f + 1], m.corner_point[3 * f + 2]};
+        if (t[0] != t[1] && t[1] != t[2] && t[0] != t[2]) kept.push_back(t);
+      }
+      const TopologyStats welded = analyze_topology(kept, m.points.size());
+      if (welded.non_manifold_edges == 0 && welded.non_manifold_vertices == 0 && welded.boundary_edges == 0) {
+        soup.points = std::move(m.points);
+        soup.triangles = std::move(kept);
+      }
     }
   }
   // Outward orientation: positive enclosed volume.
