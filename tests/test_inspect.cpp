@@ -235,8 +235,8 @@ TEST(Triangulate, NonConvexPolygonCoversItsAreaExactly) {
       // The centroid must lie inside the polygon: no triangle outside the L or the comb's notches.
       const simready::Vec3 g = (corners[t[0]] + corners[t[1]] + corners[t[2]]) / 3.0;
       const double x = g.dot(u), y = g.dot(v);
-      if (s == 0) EXPECT_FALSE(x > 1 && y > 1) << "triangle in the notch";
-      if (s == 1) EXPECT_FALSE(y > 1 && ((x > 1 && x < 2) || (x > 3 && x < 4))) << "triangle in a notch";
+      const bool in_notch = s == 0 ? (x > 1 && y > 1) : (y > 1 && ((x > 1 && x < 2) || (x > 3 && x < 4)));
+      EXPECT_FALSE(in_notch) << "triangle outside the polygon, in a notch";
     }
     EXPECT_NEAR(area, areas[s], 1e-12);
   }

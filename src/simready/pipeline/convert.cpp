@@ -15,6 +15,7 @@
 #include "simready/tet/tetgen_check.hpp"
 
 #include <fmt/format.h>
+#include <sys/resource.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -51,10 +52,6 @@ struct Part {
   nlohmann::json report = nlohmann::json::object();
   std::vector<std::string> warnings, failures;
 };
-
-double triangle_area(const sdf::TriangleSoup& s, const Triangle& t) {
-  return 0.5 * (s.points[t[1]] - s.points[t[0]]).cross(s.points[t[2]] - s.points[t[0]]).norm();
-}
 
 /// The triangles of one source part, points renumbered and coincident positions merged, so the
 /// winding number and the projection see one surface even where the file splits vertices.
@@ -335,15 +332,23 @@ ConvertResult convert(const Mesh& source, const ConvertOptions& options) {
   if (parts.empty()) throw InputError("input", "no part with a non-zero extent to convert");
 
   // --- memory check before any allocation ------------------------------------------------------
+  // Every part's level set lives until the CSG is done, so the parts' needs add up.
   const std::size_t max_memory = options.max_memory_bytes ? options.max_memory_bytes : default_max_memory();
+  std::size_t total_need = 0;
   for (const auto& part : parts) {
     const std::size_t need = sdf::estimate_voxelize_bytes(part->area, part->voxel_size, options.band_voxels);
+    total_need += need;
     if (need > max_memory)
       throw InputError("part '" + part->name + "'",
                        fmt::format("voxel size {:.4g} needs an estimated {} (limit {}, --max-memory); lower --resolution "
                                    "or raise --voxel-size",
                                    part->voxel_size, gib(need), gib(max_memory)));
   }
+  if (total_need > max_memory)
+    throw InputError("input", fmt::format("the {} parts need an estimated {} together (limit {}, --max-memory); lower "
+                                          "--resolution or raise --voxel-size",
+                                          parts.size(), gib(total_need), gib(max_memory)));
+  const std::size_t estimated_voxel_bytes = total_need;
   timings["prepare"] = seconds_since(t0);
 
   // --- signed distance fields ----------------------------------------------------------------
@@ -429,6 +434,8 @@ ConvertResult convert(const Mesh& source, const ConvertOptions& options) {
     const auto t_part = Clock::now();
     part.isosurface = sdf::extract_isosurface(part.level_set);
     part.report["timings"]["isosurface"] = seconds_since(t_part);
+    part.report["enclosed_volume_voxels"] = part.level_set.enclosed_volume();
+    part.level_set = sdf::LevelSet();  // the voxels are not needed any more: free them early
     if (part.isosurface.triangles.empty()) {
       result.warnings.push_back(fmt::format(
           "part '{}' vanished at voxel size {:.4g}: it encloses no volume thicker than about two voxels (an open "
@@ -441,7 +448,7 @@ ConvertResult convert(const Mesh& source, const ConvertOptions& options) {
       part.warnings.push_back(fmt::format("dropped {} fragment{} smaller than 3^3 voxels (debris of the repair or the cuts)",
                                           fragments, fragments == 1 ? "" : "s"));
     part.report["dropped_fragments"] = fragments;
-    const double volume = part.level_set.enclosed_volume();
+    const double volume = part.report["enclosed_volume_voxels"].get<double>();
     const double thickness = part.area > 0 ? 2.0 * volume / part.area : 0.0;  // a slab's thickness
     part.report["estimated_thickness_voxels"] = thickness / part.voxel_size;
     if (thickness < 2.0 * part.voxel_size)
@@ -465,11 +472,27 @@ ConvertResult convert(const Mesh& source, const ConvertOptions& options) {
       if (other == part) continue;
       const double margin = 4.0 * std::max(part->voxel_size, other->voxel_size) + options.edge_length;
       if (!boxes_overlap(part->bbox, other->bbox, margin)) continue;
-      const Index offset = static_cast<Index>(near.points.size());
-      near.points.insert(near.points.end(), other->isosurface.points.begin(), other->isosurface.points.end());
-      for (Triangle t : other->isosurface.triangles) {
-        for (Index& q : t) q += offset;
-        near.triangles.push_back(t);
+      // Only the neighbour's triangles within reach of this part.
+      BoundingBox reach = part->bbox;
+      reach.extend(part->bbox.min - Vec3::Constant(margin));
+      reach.extend(part->bbox.max + Vec3::Constant(margin));
+      std::vector<Index> remap(other->isosurface.points.size(), kNone);
+      for (const Triangle& t : other->isosurface.triangles) {
+        bool inside = false;
+        for (Index q : t) {
+          const Vec3& x = other->isosurface.points[q];
+          inside = inside || ((x.array() >= reach.min.array()).all() && (x.array() <= reach.max.array()).all());
+        }
+        if (!inside) continue;
+        Triangle copy;
+        for (int k = 0; k < 3; ++k) {
+          if (remap[t[k]] == kNone) {
+            remap[t[k]] = static_cast<Index>(near.points.size());
+            near.points.push_back(other->isosurface.points[t[k]]);
+          }
+          copy[k] = remap[t[k]];
+        }
+        near.triangles.push_back(copy);
       }
     }
     if (!near.triangles.empty()) part->contact_tree = std::make_unique<TriangleBVH>(std::move(near.points), std::move(near.triangles));
@@ -653,6 +676,11 @@ ConvertResult convert(const Mesh& source, const ConvertOptions& options) {
                      {"simulation_ready", result.failures.empty()}};
   timings["total"] = seconds_since(t_start);
   report["timings"] = timings;
+  rusage usage{};
+  ::getrusage(RUSAGE_SELF, &usage);
+  report["memory"] = {{"estimated_voxel_bytes", estimated_voxel_bytes},
+                      {"limit_bytes", max_memory},
+                      {"peak_resident_bytes", static_cast<std::size_t>(usage.ru_maxrss) * 1024}};
   report["warnings"] = result.warnings;
   report["failures"] = result.failures;
   return result;

@@ -11,6 +11,10 @@
 #include <limits>
 #include <stdexcept>
 #include <string>
+#include <cstdio>
+#include <cstdlib>
+#include <set>
+#include <map>
 
 namespace simready {
 namespace {
@@ -27,6 +31,13 @@ const double kQualityFlipTurnCos = std::cos(20.0 * kPi / 180.0);
 /// reliable normal, and closest-point projection onto a crease of a piecewise-flat reference
 /// would otherwise happily line vertices up along the crease.
 constexpr double kDegenerateRatio = 1e-2;
+/// The repair (see Remesher::repair) turns triangles by up to this (90 degrees) when the usual
+/// limit leaves no way to fix a bad one.
+const double kRepairTurnCos = std::cos(90.0 * kPi / 180.0);
+/// Smallest gain in the smallest angle (radians) for a repair operation.
+constexpr double kRepairGain = 1e-6;
+/// Longest edge a repair collapse may create, relative to L.
+constexpr double kRepairMaxFactor = 1.6;
 /// A star whose triangles deviate from their mean normal by more than this (45 degrees) is
 /// crumpled (noise, tiny features below L): per-triangle normal tests say nothing about folds
 /// there, so operations in such places are also checked for local self-intersections, exactly.
@@ -43,7 +54,9 @@ inline bool degenerate(const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& 
 /// True when the angle between the (unnormalized) normals is below acos(cos_limit).
 inline bool turn_ok(const Vec3& n_new, const Vec3& n_ref, double cos_limit) {
   const double d = n_new.dot(n_ref);
-  return d > 0 && d * d >= cos_limit * cos_limit * n_new.squaredNorm() * n_ref.squaredNorm();
+  const double bound = cos_limit * cos_limit * n_new.squaredNorm() * n_ref.squaredNorm();
+  if (cos_limit >= 0) return d > 0 && d * d >= bound;
+  return d > 0 || d * d < bound;  // a limit beyond 90 degrees
 }
 
 /// Cosine of the angle between two unnormalized vectors (1 when either is zero).
@@ -217,20 +230,42 @@ class Remesher {
   }
 
   void run() {
+    const bool dbg = std::getenv("SIMREADY_REMESH_DEBUG") != nullptr;
+    auto report = [&](const char* what) {
+      if (!dbg) return;
+      int b10 = 0, b1 = 0;
+      for (Index f = 0; f < m_.num_faces(); ++f) {
+        if (m_.is_removed_face(f)) continue;
+        const double a = face_min_angle(f) * 180 / kPi;
+        b10 += a < 10;
+        b1 += a < 1;
+      }
+      std::fprintf(stderr, "  phase %-10s <10: %d <1: %d\n", what, b10, b1);
+    };
     for (int it = 0; it < opt_.iterations; ++it) {
       update_sizes();
       split_long_edges();
+      report("split");
       collapse_short_edges();
+      report("collapse");
       equalize_valences();
+      report("flip");
       if (opt_.relax) relax_all();
+      report("relax");
       project_all();
+      report("project");
       collect_garbage();
       ++st_.iterations;
     }
     update_sizes();
     cleanup();
+    report("cleanup");
     project_all();
+    report("finalproj");
+    repair();
+    report("repair");
     collect_garbage();
+    if (std::getenv("SIMREADY_REMESH_DEBUG")) debug_dump();
   }
 
  private:
@@ -326,7 +361,7 @@ class Remesher {
         const Index w = m_.to_vertex(x);
         if (w != other) {
           const double hi = max_factor * 0.5 * (q_size + size_[w]);
-          if ((q - m_.point(w)).squaredNorm() > hi * hi) return false;
+          if ((q - m_.point(w)).squaredNorm() > hi * hi) { why_ = "c_long"; return false; };
         }
         if (m_.face(x) != kNone) {
           const Index c = m_.to_vertex(m_.next(x));
@@ -336,9 +371,12 @@ class Remesher {
           suspicious |= cos_between(n_old, region) < kSuspiciousCos;
           if (w != other && c != other) {
             const Vec3 n_new = area_normal(q, pb, pc);
-            if (degenerate(q, pb, pc, n_new)) return false;
             const bool old_degenerate = degenerate(m_.point(v), pb, pc, n_old);
-            if (!turn_ok(n_new, old_degenerate ? region : n_old, kMaxTurnCos)) return false;
+            if (degenerate(q, pb, pc, n_new)) {
+              // Only a repair may leave a degenerate triangle degenerate (its angle counts in
+              // the repair's score, so the operation still has to improve on it).
+              if (!(repairing_ && old_degenerate)) { why_ = "c_degen"; return false; }
+            } else if (!turn_ok(n_new, old_degenerate ? region : n_old, turn_cos_)) { why_ = "c_turn"; return false; }
             suspicious |= cos_between(n_new, region) < kSuspiciousCos;
             if (min_new_angle) worst = std::min(worst, min_angle(q, pb, pc));
           }
@@ -350,10 +388,10 @@ class Remesher {
     if (!check_ring(v0, v1)) return false;
     if (v1_moves && !check_ring(v1, v0)) return false;
     if (min_new_angle) *min_new_angle = worst;
-    if (suspicious) {
+    if (suspicious || repairing_) {
       local_.begin(m_);
       local_.merge(m_, v0, v1, q);
-      if (!local_.intersection_free()) return false;
+      if (!local_.intersection_free()) { why_ = "c_isect"; return false; };
     }
     return true;
   }
@@ -412,13 +450,19 @@ class Remesher {
     const Vec3& pd = m_.point(m_.to_vertex(m_.next(o)));
     const Vec3 n1 = area_normal(pa, pb, pc), n2 = area_normal(pb, pa, pd);
     const Vec3 m1 = area_normal(pa, pd, pc), m2 = area_normal(pd, pb, pc);
-    if (degenerate(pa, pd, pc, m1) || degenerate(pd, pb, pc, m2)) return false;
+    if (degenerate(pa, pd, pc, m1) || degenerate(pd, pb, pc, m2)) { why_ = "f_degen"; return false; };
     const Vec3 region = n1 + n2;
     const bool d1 = degenerate(pa, pb, pc, n1), d2 = degenerate(pb, pa, pd, n2);
     for (const Vec3* m : {&m1, &m2}) {
-      if (!turn_ok(*m, region, cos_limit)) return false;
-      if (!d1 && !turn_ok(*m, n1, cos_limit)) return false;
-      if (!d2 && !turn_ok(*m, n2, cos_limit)) return false;
+      if (!turn_ok(*m, region, cos_limit)) { why_ = "f_turn_region"; return false; };
+      if (!d1 && !turn_ok(*m, n1, cos_limit)) { why_ = "f_turn1"; return false; };
+      if (!d2 && !turn_ok(*m, n2, cos_limit)) { why_ = "f_turn2"; return false; };
+    }
+    if (repairing_) {
+      local_.begin(m_);
+      local_.flip(m_, e);
+      if (!local_.intersection_free()) { why_ = "f_isect"; return false; }
+      return true;
     }
     bool suspicious = cos_between(n1, n2) < kSuspiciousCos || cos_between(m1, m2) < kSuspiciousCos;
     // The triangles across the four sides of the quad become neighbours of the new ones.
@@ -431,7 +475,7 @@ class Remesher {
     if (suspicious) {
       local_.begin(m_);
       local_.flip(m_, e);
-      if (!local_.intersection_free()) return false;
+      if (!local_.intersection_free()) { why_ = "f_isect"; return false; };
     }
     return true;
   }
@@ -474,19 +518,20 @@ class Remesher {
       if (m_.face(x) == kNone) return;
       const Vec3& pb = m_.point(m_.to_vertex(x));
       const Vec3& pc = m_.point(m_.to_vertex(m_.next(x)));
-      StarTriangle t{area_normal(p, pb, pc), area_normal(q, pb, pc), false};
+      StarTriangle t{area_normal(p, pb, pc), area_normal(q, pb, pc), false, false};
       t.old_degenerate = degenerate(p, pb, pc, t.n_old);
-      degenerate_new |= degenerate(q, pb, pc, t.n_new);
+      t.new_degenerate = degenerate(q, pb, pc, t.n_new);
+      degenerate_new |= t.new_degenerate && !(repairing_ && t.old_degenerate);
       region += t.n_old;
       star_.push_back(t);
     });
     if (degenerate_new) return false;
     bool suspicious = false;
     for (const StarTriangle& t : star_) {
-      if (!turn_ok(t.n_new, t.old_degenerate ? region : t.n_old, kMaxTurnCos)) return false;
+      if (!t.new_degenerate && !turn_ok(t.n_new, t.old_degenerate ? region : t.n_old, turn_cos_)) return false;
       suspicious |= cos_between(t.n_old, region) < kSuspiciousCos || cos_between(t.n_new, region) < kSuspiciousCos;
     }
-    if (suspicious) {
+    if (suspicious || repairing_) {
       local_.begin(m_);
       local_.merge(m_, v, kNone, q);
       return local_.intersection_free();
@@ -668,6 +713,143 @@ class Remesher {
     }
   }
 
+  // --- Repair: the last pass, on the projected mesh.
+
+  /// Smallest angle of the triangles at v and, when given, at w.
+  double star_min_angle(Index v, Index w = kNone) const {
+    double worst = kPi;
+    for (Index u : {v, w}) {
+      if (u == kNone) continue;
+      m_.for_each_outgoing(u, [&](Index x) {
+        if (m_.face(x) != kNone) worst = std::min(worst, face_min_angle(m_.face(x)));
+      });
+    }
+    return worst;
+  }
+
+  /// Smallest angle of the triangles at v were v at q.
+  double moved_star_min_angle(Index v, const Vec3& q) const {
+    double worst = kPi;
+    m_.for_each_outgoing(v, [&](Index x) {
+      if (m_.face(x) != kNone) worst = std::min(worst, min_angle(q, m_.point(m_.to_vertex(x)), m_.point(m_.to_vertex(m_.next(x)))));
+    });
+    return worst;
+  }
+
+  /// The first operation on face f, in this order, that strictly raises the smallest angle of
+  /// the triangles it changes: a flip of one of f's edges (longest first), a collapse of one of
+  /// them (shortest first; to either end or to the projected midpoint, whichever is best), a
+  /// move of one of f's corners towards the projected average of its neighbours.
+  bool repair_face(Index f) {
+    Index hs[3];
+    double len[3];
+    Index h = m_.face_halfedge(f);
+    for (int i = 0; i < 3; ++i, h = m_.next(h)) {
+      hs[i] = h;
+      len[i] = (m_.point(m_.to_vertex(h)) - m_.point(m_.from_vertex(h))).squaredNorm();
+    }
+    // Sort by length, descending.
+    for (int i = 0; i < 3; ++i)
+      for (int j = i + 1; j < 3; ++j)
+        if (len[j] > len[i]) {
+          std::swap(len[i], len[j]);
+          std::swap(hs[i], hs[j]);
+        }
+    for (Index hh : hs) {
+      const Index e = HalfedgeMesh::edge(hh);
+      if (m_.is_hard(e) || m_.is_boundary_edge(e) || !m_.is_flip_ok(e)) continue;
+      const Index a = 2 * e, o = a + 1;
+      const Vec3& pa = m_.point(m_.to_vertex(o));
+      const Vec3& pb = m_.point(m_.to_vertex(a));
+      const Vec3& pc = m_.point(m_.to_vertex(m_.next(a)));
+      const Vec3& pd = m_.point(m_.to_vertex(m_.next(o)));
+      const double before = std::min(min_angle(pa, pb, pc), min_angle(pb, pa, pd));
+      const double after = std::min(min_angle(pa, pd, pc), min_angle(pd, pb, pc));
+      if (!(after > before + kRepairGain)) continue;
+      if (!flip_geometry_ok(e, turn_cos_)) continue;
+      m_.flip_edge(e);
+      ++st_.flips;
+      if (std::getenv("SIMREADY_REMESH_DEBUG")) std::fprintf(stderr, "   rflip %u %.2f -> %.2f\n", e, before * 180 / kPi, after * 180 / kPi);
+      return true;
+    }
+    Candidate cand[3];
+    for (int i = 2; i >= 0; --i) {
+      const Index e = HalfedgeMesh::edge(hs[i]);
+      if (m_.is_hard(e)) continue;
+      const int n = collapse_candidates(e, cand);
+      int chosen = -1;
+      double chosen_angle = 0;
+      for (int k = 0; k < n; ++k) {
+        Candidate& c = cand[k];
+        if (!m_.is_collapse_ok(c.h)) continue;
+        const Index v0 = m_.from_vertex(c.h), v1 = m_.to_vertex(c.h);
+        const bool v1_moves = c.q != m_.point(v1);
+        if (v1_moves && opt_.project) c.q = opt_.project(c.q);
+        const double old = v1_moves ? star_min_angle(v0, v1) : star_min_angle(v0);
+        double angle = 0;
+        if (!collapse_geometry_ok(c.h, c.q, c.q_size, kRepairMaxFactor, &angle)) continue;
+        if (angle > old + kRepairGain && angle > chosen_angle) {
+          chosen = k;
+          chosen_angle = angle;
+        }
+      }
+      if (chosen >= 0) {
+        if (std::getenv("SIMREADY_REMESH_DEBUG")) std::fprintf(stderr, "   rcollapse %u %d -> %.2f\n", e, chosen, chosen_angle * 180 / kPi);
+        apply_collapse(cand[chosen]);
+        return true;
+      }
+    }
+    for (Index v : m_.face_vertices(f)) {
+      if (locked_[v]) continue;
+      Vec3 mean = Vec3::Zero();
+      int count = 0;
+      m_.for_each_outgoing(v, [&](Index x) {
+        mean += m_.point(m_.to_vertex(x));
+        ++count;
+      });
+      if (count == 0) continue;
+      const Vec3 p = m_.point(v);
+      const double old = star_min_angle(v);
+      const Vec3 d = mean / count - p;
+      for (double s = 1.0; s > 0.2; s *= 0.5) {
+        Vec3 q = p + s * d;
+        if (opt_.project) q = opt_.project(q);
+        if (!(moved_star_min_angle(v, q) > old + kRepairGain)) continue;
+        if (!move_ok(v, q)) continue;
+        if (std::getenv("SIMREADY_REMESH_DEBUG")) std::fprintf(stderr, "   rmove %u s %.2f %.2f -> %.2f\n", v, s, old * 180 / kPi, moved_star_min_angle(v, q) * 180 / kPi);
+        m_.point(v) = q;
+        return true;
+      }
+    }
+    return false;
+  }
+
+  /// Repairs the triangles still below the cleanup threshold after the final projection, where
+  /// the cleanup could not (crumpled places whose every fix turns a triangle by more than the
+  /// usual limits, clusters of nearly coincident vertices whose collapses leave other
+  /// degenerate triangles degenerate for a while) or where that projection made them. Each
+  /// operation must strictly raise the smallest angle of the triangles it changes and is checked
+  /// exactly for local self-intersections; degenerate triangles may stay degenerate (they count
+  /// in the score), none may be created. First with the usual normal-turn limit, then with a
+  /// relaxed one. Collapse and move positions are projected, so the result stays on the surface.
+  void repair() {
+    const double threshold = opt_.min_angle_cleanup_degrees * kPi / 180.0;
+    if (!(threshold > 0)) return;
+    repairing_ = true;
+    for (double turn_cos : {kMaxTurnCos, kRepairTurnCos}) {
+      turn_cos_ = turn_cos;
+      for (int round = 0; round < 10; ++round) {
+        std::size_t changes = 0;
+        for (Index f = 0; f < m_.num_faces(); ++f)
+          if (!m_.is_removed_face(f) && face_min_angle(f) < threshold) changes += repair_face(f);
+        if (std::getenv("SIMREADY_REMESH_DEBUG")) std::fprintf(stderr, "  repair cos %.2f round %d changes %zu\n", turn_cos, round, changes);
+        if (changes == 0) break;
+      }
+    }
+    repairing_ = false;
+    turn_cos_ = kMaxTurnCos;
+  }
+
   HalfedgeMesh& m_;
   const RemeshOptions& opt_;
   RemeshStats& st_;
@@ -676,13 +858,97 @@ class Remesher {
   std::vector<Index> scratch_;
   struct StarTriangle {
     Vec3 n_old, n_new;
-    bool old_degenerate;
+    bool old_degenerate, new_degenerate;
   };
   std::vector<StarTriangle> star_;  // scratch of move_ok, capacity kept across calls
   std::vector<int> valence_;        // scratch of equalize_valences
   std::vector<std::pair<double, Index>> heap_;  // scratch of split_long_edges
   LocalPatch local_;
+  /// Set during repair(): see there.
+  bool repairing_ = false;
+  /// Largest normal turn (cosine) of a collapse or a vertex move.
+  double turn_cos_ = kMaxTurnCos;
+ public:
+  const char* why_ = "";
+  void debug_dump();
 };
+
+void Remesher::debug_dump() {
+  update_sizes();
+  const double deg = 180.0 / kPi;
+  int count = 0;
+  std::set<Index> region_faces;
+  for (Index f = 0; f < m_.num_faces(); ++f) {
+    if (m_.is_removed_face(f)) continue;
+    const double a = face_min_angle(f);
+    if (a * deg >= 10) continue;
+    ++count;
+    const Triangle t = m_.face_vertices(f);
+    std::fprintf(stderr, "BAD face %u min %.3f deg  verts %u %u %u\n", f, a * deg, t[0], t[1], t[2]);
+    Vec3 n0 = area_normal(m_.point(t[0]), m_.point(t[1]), m_.point(t[2]));
+    double maxdev = 0;
+    for (Index v : t) {
+      m_.for_each_outgoing(v, [&](Index x) {
+        if (m_.face(x) == kNone) return;
+        Vec3 n = area_normal(m_.point(v), m_.point(m_.to_vertex(x)), m_.point(m_.to_vertex(m_.next(x))));
+        maxdev = std::max(maxdev, std::acos(std::clamp(cos_between(n, n0), -1.0, 1.0)) * deg);
+      });
+      std::fprintf(stderr, "   v%u val %u size %.5f locked %d pos %.6f %.6f %.6f\n", v, m_.valence(v), size_[v], int(locked_[v]),
+                   m_.point(v).x(), m_.point(v).y(), m_.point(v).z());
+    }
+    std::fprintf(stderr, "   max normal dev around %.1f\n", maxdev);
+    Index h = m_.face_halfedge(f);
+    for (int i = 0; i < 3; ++i, h = m_.next(h)) {
+      const Index e = HalfedgeMesh::edge(h);
+      const Index a0 = m_.from_vertex(h), b0 = m_.to_vertex(h);
+      const double len = (m_.point(a0) - m_.point(b0)).norm();
+      std::fprintf(stderr, "   edge %u (%u-%u) len %.3g rel %.3f", e, a0, b0, len, len / edge_size(a0, b0));
+      if (m_.is_flip_ok(e)) {
+        const Index hh = 2 * e, o = hh + 1;
+        const Vec3& pa = m_.point(m_.to_vertex(o));
+        const Vec3& pb = m_.point(m_.to_vertex(hh));
+        const Vec3& pc = m_.point(m_.to_vertex(m_.next(hh)));
+        const Vec3& pd = m_.point(m_.to_vertex(m_.next(o)));
+        const double before = std::min(min_angle(pa, pb, pc), min_angle(pb, pa, pd));
+        const double after = std::min(min_angle(pa, pd, pc), min_angle(pd, pb, pc));
+        why_ = "ok";
+        bool g20 = flip_geometry_ok(e, kQualityFlipTurnCos);
+        const char* w20 = why_;
+        why_ = "ok";
+        bool g60 = flip_geometry_ok(e, kMaxTurnCos);
+        std::fprintf(stderr, " | flip %.2f->%.2f g20 %d(%s) g60 %d(%s)", before * deg, after * deg, g20, w20, g60, why_);
+      } else std::fprintf(stderr, " | flip topo-refused");
+      Candidate cand[3];
+      const int n = collapse_candidates(e, cand);
+      for (int k = 0; k < n; ++k) {
+        if (!m_.is_collapse_ok(cand[k].h)) { std::fprintf(stderr, " | c%d link", k); continue; }
+        double ang = 0;
+        why_ = "ok";
+        bool ok = collapse_geometry_ok(cand[k].h, cand[k].q, cand[k].q_size, 1.6, &ang);
+        std::fprintf(stderr, " | c%d %d(%s) %.2f", k, ok, why_, ang * deg);
+      }
+      std::fprintf(stderr, "\n");
+    }
+    // 3-ring faces
+    std::set<Index> verts(t.begin(), t.end());
+    for (int r = 0; r < 4; ++r) {
+      std::set<Index> nv = verts;
+      for (Index v : verts) m_.for_each_outgoing(v, [&](Index x) { nv.insert(m_.to_vertex(x)); if (m_.face(x) != kNone && r < 3) region_faces.insert(m_.face(x)); });
+      verts = nv;
+    }
+  }
+  std::fprintf(stderr, "BAD total %d\n", count);
+  if (const char* path = std::getenv("SIMREADY_REMESH_DUMP")) {
+    FILE* fp = std::fopen(path, "w");
+    std::map<Index, Index> id;
+    for (Index f : region_faces) for (Index v : m_.face_vertices(f)) if (!id.count(v)) { Index k = id.size(); id[v] = k; }
+    std::vector<Index> inv(id.size());
+    for (auto [v, k] : id) inv[k] = v;
+    for (Index v : inv) std::fprintf(fp, "v %.17g %.17g %.17g %.17g\n", m_.point(v).x(), m_.point(v).y(), m_.point(v).z(), size_[v]);
+    for (Index f : region_faces) { Triangle t = m_.face_vertices(f); std::fprintf(fp, "f %u %u %u\n", id[t[0]]+1, id[t[1]]+1, id[t[2]]+1); }
+    std::fclose(fp);
+  }
+}
 
 }  // namespace
 
