@@ -895,6 +895,185 @@ TEST(Remesh, RejectsBadOptionsAndInput) {
   EXPECT_THROW(simready::remesh(non_manifold, uniform(0.3, nullptr)), std::invalid_argument);
 }
 
+// --- Repair of the triangles the iterations and the cleanup leave bad -------------------------
+
+namespace {
+
+/// Replaces interior vertex v (valence >= 3) by a tiny triangle of three vertices \p size apart,
+/// each taking a third of v's fan, joined to the fan by three needles: the cluster of nearly
+/// coincident vertices marching cubes leaves where the surface passes through a grid corner (and
+/// the configuration a real femur isosurface kept through the whole remesh: every collapse of a
+/// tiny edge leaves the other needles degenerate, every flip or move keeps one, so each was refused).
+void blow_up_vertex(TriangleSurface& s, Index v, double size) {
+  // v's neighbours in counter-clockwise order, from its triangles (v, a, b).
+  std::map<Index, Index> next;
+  std::vector<std::size_t> fan;
+  for (std::size_t t = 0; t < s.triangles.size(); ++t)
+    for (int i = 0; i < 3; ++i)
+      if (s.triangles[t][i] == v) {
+        next[s.triangles[t][(i + 1) % 3]] = s.triangles[t][(i + 2) % 3];
+        fan.push_back(t);
+      }
+  ASSERT_GE(next.size(), 3u);
+  std::vector<Index> ring{next.begin()->first};
+  while (ring.size() < next.size()) ring.push_back(next.at(ring.back()));
+  for (auto it = fan.rbegin(); it != fan.rend(); ++it) s.triangles.erase(s.triangles.begin() + std::ptrdiff_t(*it));
+  const std::size_t k = ring.size();
+  const std::size_t cut[4] = {0, k / 3, 2 * k / 3, k};  // sector j: ring[cut[j]] .. ring[cut[j + 1]]
+  Index p[3];
+  for (int j = 0; j < 3; ++j) {
+    Vec3 towards = Vec3::Zero();
+    for (std::size_t i = cut[j]; i <= cut[j + 1]; ++i) towards += s.points[ring[i % k]];
+    towards = towards / double(cut[j + 1] - cut[j] + 1) - s.points[v];
+    p[j] = Index(s.points.size());
+    s.points.push_back(s.points[v] + size * towards.normalized());
+  }
+  for (int j = 0; j < 3; ++j) {
+    for (std::size_t i = cut[j]; i < cut[j + 1]; ++i) s.triangles.push_back({p[j], ring[i], ring[(i + 1) % k]});
+    s.triangles.push_back({p[j], ring[cut[j + 1] % k], p[(j + 1) % 3]});  // the needle between sectors
+  }
+  s.triangles.push_back({p[0], p[1], p[2]});
+  // v is now unreferenced: move the last point into its slot.
+  const Index last = Index(s.points.size() - 1);
+  s.points[v] = s.points[last];
+  s.points.pop_back();
+  for (Triangle& t : s.triangles)
+    for (Index& c : t)
+      if (c == last) c = v;
+}
+
+}  // namespace
+
+TEST(RemeshRepair, ClustersOfNearlyCoincidentVerticesAreCollapsed) {
+  // Reproduces the femur's 0.007-degree needles: at L equal to the mesh's own edges nothing is
+  // long or short except the tiny edges, whose collapses used to be refused for leaving the
+  // cluster's other needles degenerate.
+  TriangleSurface in = icosphere(8);
+  const double L = mean_edge_length(in);
+  for (Index v : {Index(100), Index(250), Index(400), Index(555)}) blow_up_vertex(in, v, 1e-6);
+  for (Vec3& p : in.points) p.normalize();
+  expect_closed_manifold(in, 0);
+  ASSERT_LT(angle_stats(in).min_degrees, 0.01);
+  const TriangleSurface out = simready::remesh(in, uniform(L, project_sphere));
+  expect_closed_manifold(out, 0);
+  expect_no_self_intersections(out);
+  expect_good_angles(out);
+  for (const Vec3& p : out.points) EXPECT_NEAR(p.norm(), 1.0, 1e-9);
+}
+
+TEST(RemeshRepair, CrumpledFoldOfTheMakehumanBodyIsRepaired) {
+  // The neighbourhood (three rings) of the two bad triangles (2.4 and 8.4 degrees) the default
+  // conversion of makehuman_body_only_EXTRACTED.obj left between two toes: a fold whose
+  // neighbouring normals are up to 154 degrees apart, at the remesher's output state. The
+  // cleanup cannot fix them (its flips and collapses turn triangles too much or break the link
+  // condition, its tangential relaxation has no meaningful tangent plane there); the repair's
+  // moves towards the neighbours' average can. Projected onto the patch itself, whose open
+  // boundary stays fixed.
+  TriangleSurface in;
+  in.points = {
+      {2.1131761123826558, -8.1157991995700449, 1.4700872427258951},
+      {2.086422390401844, -8.1451055977166398, 1.404214823302173},
+      {2.1498509652784281, -8.1215414795904071, 1.4095856157505529},
+      {2.0433407125049126, -8.0922661139329826, 1.4558375119957465},
+      {2.1316784121839683, -8.0960971557456389, 1.523991307349484},
+      {2.0718970724738424, -8.0764622037431799, 1.5084659429560532},
+      {2.0947416912695318, -8.0609896491111481, 1.5670872071021735},
+      {2.1581518023797699, -7.8763463591989673, 1.4782762674065351},
+      {2.1241801825526192, -7.872889957345472, 1.5275265522601218},
+      {2.1708214853431116, -7.8780514395941514, 1.5381440541858395},
+      {2.2104618680734363, -8.1272736745543224, 1.3682128932902573},
+      {2.2029924211424565, -8.0761427676881645, 1.4211518543265023},
+      {2.1417043613415396, -8.1441933719517632, 1.3433507397423519},
+      {2.1747303014776236, -8.0974118302126019, 1.4771744743015969},
+      {2.184652290156218, -8.0702040000634518, 1.5322543936888795},
+      {2.2029549503390133, -8.0428579485628831, 1.4811115187268364},
+      {2.2023025472502371, -7.9022447163175027, 1.4285809773369698},
+      {2.1949089618659876, -7.9243153012801848, 1.4862607824056076},
+      {2.2201902922723837, -7.9564964998449925, 1.4541614422732811},
+      {2.1463642245128334, -7.8602405594954536, 1.4159657051980832},
+      {2.0989482021966839, -7.8766646195254308, 1.469710837824407},
+      {2.2054016611148861, -7.9247435362736178, 1.5318075006644389},
+      {2.2107304146264122, -8.1574614276689665, 1.2877060322100395},
+      {2.2573085506299222, -8.1118026458180026, 1.4118424264715708},
+      {2.2481950761868696, -8.0690949495695463, 1.4645402246564414},
+      {2.2215082094303842, -8.0151911539426361, 1.4861887524793205},
+      {2.2517007472466091, -8.0618597021025948, 1.5124798758194582},
+      {2.3065986020619089, -8.1042031683326368, 1.4747850089607069},
+      {2.2807122718042341, -8.087580627410647, 1.5535679825197346},
+      {2.2052578246167256, -7.990298416872827, 1.4831179258082985},
+      {2.26491241229688, -7.9215497089731048, 1.457162207105174},
+      {2.265594160056585, -7.8918652122444284, 1.3989870399296498},
+      {2.2723190453659274, -7.9195481792470739, 1.5121580256879561},
+      {2.2518527790334564, -7.9543230280884067, 1.4960226107972443},
+      {2.2089363062452092, -7.8596604743885035, 1.351322135157514},
+      {2.283557313162667, -8.148961883038762, 1.3333966525427396},
+      {2.2832419091997433, -8.1372700535122711, 1.2370912573122046},
+      {2.3450344198820123, -8.0859720234958612, 1.5375990701804441},
+      {2.3301740358332328, -7.8982675797141821, 1.4680950449017274},
+      {2.3007226541469099, -7.8907648510037092, 1.5352406955209612},
+      {2.3433581076168917, -8.115089541581284, 1.379429881815927},
+      {2.3552081725631271, -8.1431390657544824, 1.2818242175534131},
+      {2.42143126863402, -8.1449802825871611, 1.3274875778741366},
+      {2.378606651967567, -8.0872271630647727, 1.4578837590479892},
+      {2.4082928735095499, -8.0985230660357956, 1.5286301024039028},
+      {2.3649816240659565, -7.9394750186130674, 1.4746066121410273},
+      {2.3474165950973553, -7.9151971771631198, 1.3919632626884515},
+      {2.3632912882210975, -7.9203612967001273, 1.5275741911020972},
+      {2.4212160575971056, -8.1095112840230641, 1.3948261562790916},
+      {2.4309650182528917, -8.1092377276749055, 1.456850969322409},
+      {2.1619701223461996, -8.0854101709076858, 1.5800934789123415},
+      {2.1179774980491368, -8.0888693265676697, 1.6342894286853213},
+      {2.1394546601756477, -7.863434099534536, 1.592285156012571},
+      {2.1995895691572946, -8.074549824401327, 1.6381607696108567},
+      {2.2263685867059202, -8.0491034653168683, 1.5774050895599427},
+      {2.2104138416514507, -7.9063047656246743, 1.5918572872719539},
+      {2.2632888464578071, -8.0900060947048775, 1.6211228928957311},
+      {2.2663220356766902, -7.9207444728432428, 1.5831235670427388},
+      {2.1740087444651763, -7.8820399801673098, 1.649711422568956},
+      {2.2139971391257696, -7.9312658624678587, 1.6551404549385871},
+      {2.3298103967455446, -8.1082758533978225, 1.5953938381753479},
+      {2.2916387574118211, -7.9212450216797121, 1.6528047901858871},
+      {2.4092105523884486, -8.0839409732363556, 1.6009430182672304},
+      {2.3420354684915776, -7.9021639368980479, 1.5968629076580489},
+      {2.2974882646473178, -7.8745580107581592, 1.3260966019225746}};
+  in.triangles = {
+      {0, 1, 2}, {0, 3, 1}, {4, 5, 0}, {0, 5, 3}, {6, 5, 4}, {7, 8, 9}, {2, 10, 11}, {10, 2, 12}, {13, 2, 11},
+      {13, 0, 2}, {13, 14, 4}, {11, 15, 13}, {15, 14, 13}, {16, 17, 18}, {19, 7, 16}, {16, 7, 17},
+      {20, 7, 19}, {7, 9, 17}, {17, 9, 21}, {8, 7, 20}, {12, 22, 10}, {23, 24, 11}, {24, 15, 11},
+      {25, 26, 15}, {26, 27, 28}, {24, 29, 15}, {16, 30, 31}, {30, 16, 18}, {32, 30, 33}, {33, 30, 18},
+      {21, 32, 33}, {34, 16, 31}, {19, 16, 34}, {35, 22, 36}, {35, 10, 22}, {35, 23, 10}, {23, 11, 10},
+      {24, 23, 27}, {37, 28, 27}, {31, 30, 38}, {38, 32, 39}, {40, 41, 42}, {41, 35, 36}, {41, 40, 35},
+      {23, 35, 40}, {43, 27, 40}, {40, 27, 23}, {44, 37, 43}, {43, 37, 27}, {38, 45, 46}, {39, 47, 38},
+      {38, 47, 45}, {48, 40, 42}, {43, 48, 49}, {48, 43, 40}, {49, 44, 43}, {50, 6, 4}, {51, 6, 50},
+      {52, 9, 8}, {14, 50, 4}, {53, 51, 50}, {26, 14, 15}, {14, 54, 50}, {54, 53, 50}, {9, 55, 21},
+      {9, 52, 55}, {54, 28, 56}, {14, 26, 54}, {53, 54, 56}, {55, 57, 21}, {21, 57, 32}, {58, 59, 55},
+      {55, 59, 57}, {60, 28, 37}, {28, 60, 56}, {57, 39, 32}, {59, 61, 57}, {62, 37, 44}, {62, 60, 37},
+      {57, 63, 39}, {39, 63, 47}, {61, 63, 57}, {0, 13, 4}, {29, 17, 33}, {33, 17, 21}, {32, 38, 30},
+      {31, 64, 34}, {1, 12, 2}, {64, 31, 46}, {46, 31, 38}, {52, 58, 55}, {17, 29, 18}, {29, 24, 25},
+      {25, 18, 29}, {18, 25, 33}, {26, 25, 24}, {54, 26, 28}, {27, 26, 24}, {33, 15, 29}, {15, 33, 25},};
+  const double L = 0.06507;  // the sizing field there
+  ASSERT_LT(angle_stats(in).min_degrees, 3.0);
+  ASSERT_TRUE(simready::intersecting_triangle_pairs(in.points, in.triangles).empty());
+  const simready::TopologyStats before = simready::analyze_topology(in.triangles, in.points.size());
+  const simready::ReferenceSurface ref(in.points, in.triangles);
+  for (int iterations : {0, 3}) {
+    SCOPED_TRACE(iterations);
+    RemeshOptions o = uniform(L, [&](const Vec3& x) { return ref.closest_point(x); });
+    o.iterations = iterations;
+    const TriangleSurface out = simready::remesh(in, o);
+    const simready::TopologyStats t = simready::analyze_topology(out.triangles, out.points.size());
+    EXPECT_EQ(t.boundary_loops, before.boundary_loops);
+    EXPECT_EQ(t.components, before.components);
+    EXPECT_EQ(t.non_manifold_edges + t.non_manifold_vertices + t.inconsistent_edges, 0u);
+    EXPECT_EQ(t.genus, before.genus);
+    expect_no_self_intersections(out);
+    const AngleStats a = angle_stats(out);
+    EXPECT_GE(a.min_degrees, 10.0);
+    std::printf("    crumpled fold: min angle %.2f deg\n", a.min_degrees);
+    for (const Vec3& p : out.points) EXPECT_LT((p - ref.closest_point(p)).norm(), 1e-9);
+  }
+}
+
 // --- Real models (skipped when ../shared/data is absent) ----------------------------------------
 
 namespace {

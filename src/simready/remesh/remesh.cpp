@@ -11,10 +11,6 @@
 #include <limits>
 #include <stdexcept>
 #include <string>
-#include <cstdio>
-#include <cstdlib>
-#include <set>
-#include <map>
 
 namespace simready {
 namespace {
@@ -36,6 +32,8 @@ constexpr double kDegenerateRatio = 1e-2;
 const double kRepairTurnCos = std::cos(90.0 * kPi / 180.0);
 /// Smallest gain in the smallest angle (radians) for a repair operation.
 constexpr double kRepairGain = 1e-6;
+/// The same for a vertex move (which could otherwise creep by tiny steps).
+constexpr double kRepairMoveGain = 1e-3;
 /// Longest edge a repair collapse may create, relative to L.
 constexpr double kRepairMaxFactor = 1.6;
 /// A star whose triangles deviate from their mean normal by more than this (45 degrees) is
@@ -73,6 +71,34 @@ inline double min_angle(const Vec3& a, const Vec3& b, const Vec3& c) {
   const double B = std::atan2(cr, -ab.dot(bc));
   return std::min({A, B, kPi - A - B});
 }
+
+/// What a repair operation (Remesher::repair) improves: the number of degenerate triangles
+/// among those it changes, then their smallest angle.
+struct RepairScore {
+  int degenerate_count = 0;
+  double smallest = kPi;         ///< angle of all the triangles
+  double smallest_proper = kPi;  ///< angle of the non-degenerate ones
+
+  void add(const Vec3& a, const Vec3& b, const Vec3& c) {
+    const double angle = min_angle(a, b, c);
+    smallest = std::min(smallest, angle);
+    if (degenerate(a, b, c, area_normal(a, b, c))) ++degenerate_count;
+    else smallest_proper = std::min(smallest_proper, angle);
+  }
+  /// Whether this (the triangles after an operation) beats \p old (before it): fewer degenerate
+  /// triangles without new proper ones below min(old's, \p threshold), or as many and a larger
+  /// smallest angle by \p gain. Either way every accepted operation improves the mesh's sorted
+  /// angle list, so repairing terminates.
+  bool beats(const RepairScore& old, double threshold, double gain) const {
+    if (degenerate_count != old.degenerate_count)
+      return degenerate_count < old.degenerate_count && smallest_proper >= std::min(old.smallest_proper, threshold);
+    return smallest > old.smallest + gain;
+  }
+  /// Order of two candidates for the same repair.
+  bool preferable_to(const RepairScore& other) const {
+    return degenerate_count != other.degenerate_count ? degenerate_count < other.degenerate_count : smallest > other.smallest;
+  }
+};
 
 /// The triangles around an operation, as it would leave them, for an exact self-intersection
 /// test (intersecting_triangle_pairs): the new star and the ring of triangles around it. Only
@@ -230,42 +256,21 @@ class Remesher {
   }
 
   void run() {
-    const bool dbg = std::getenv("SIMREADY_REMESH_DEBUG") != nullptr;
-    auto report = [&](const char* what) {
-      if (!dbg) return;
-      int b10 = 0, b1 = 0;
-      for (Index f = 0; f < m_.num_faces(); ++f) {
-        if (m_.is_removed_face(f)) continue;
-        const double a = face_min_angle(f) * 180 / kPi;
-        b10 += a < 10;
-        b1 += a < 1;
-      }
-      std::fprintf(stderr, "  phase %-10s <10: %d <1: %d\n", what, b10, b1);
-    };
     for (int it = 0; it < opt_.iterations; ++it) {
       update_sizes();
       split_long_edges();
-      report("split");
       collapse_short_edges();
-      report("collapse");
       equalize_valences();
-      report("flip");
       if (opt_.relax) relax_all();
-      report("relax");
       project_all();
-      report("project");
       collect_garbage();
       ++st_.iterations;
     }
     update_sizes();
     cleanup();
-    report("cleanup");
     project_all();
-    report("finalproj");
     repair();
-    report("repair");
     collect_garbage();
-    if (std::getenv("SIMREADY_REMESH_DEBUG")) debug_dump();
   }
 
  private:
@@ -332,7 +337,8 @@ class Remesher {
   /// Geometric admissibility of collapsing h (from_vertex removed) with the kept vertex placed at
   /// q: no new edge longer than max_factor * L, no triangle turning by more than 60 degrees or
   /// degenerating. Returns the smallest angle of the changed triangles through *min_new_angle.
-  bool collapse_geometry_ok(Index h, const Vec3& q, double q_size, double max_factor, double* min_new_angle) {
+  bool collapse_geometry_ok(Index h, const Vec3& q, double q_size, double max_factor, double* min_new_angle,
+                            RepairScore* score = nullptr) {
     const Index v0 = m_.from_vertex(h), v1 = m_.to_vertex(h);
     const bool v1_moves = q != m_.point(v1);
     // Reference normal for triangles too degenerate to have one of their own.
@@ -361,7 +367,7 @@ class Remesher {
         const Index w = m_.to_vertex(x);
         if (w != other) {
           const double hi = max_factor * 0.5 * (q_size + size_[w]);
-          if ((q - m_.point(w)).squaredNorm() > hi * hi) { why_ = "c_long"; return false; };
+          if ((q - m_.point(w)).squaredNorm() > hi * hi) return false;
         }
         if (m_.face(x) != kNone) {
           const Index c = m_.to_vertex(m_.next(x));
@@ -375,10 +381,11 @@ class Remesher {
             if (degenerate(q, pb, pc, n_new)) {
               // Only a repair may leave a degenerate triangle degenerate (its angle counts in
               // the repair's score, so the operation still has to improve on it).
-              if (!(repairing_ && old_degenerate)) { why_ = "c_degen"; return false; }
-            } else if (!turn_ok(n_new, old_degenerate ? region : n_old, turn_cos_)) { why_ = "c_turn"; return false; }
+              if (!(repairing_ && old_degenerate)) return false;
+            } else if (!turn_ok(n_new, old_degenerate ? region : n_old, turn_cos_)) return false;
             suspicious |= cos_between(n_new, region) < kSuspiciousCos;
             if (min_new_angle) worst = std::min(worst, min_angle(q, pb, pc));
+            if (score) score->add(q, pb, pc);
           }
         }
         x = m_.next(HalfedgeMesh::opposite(x));
@@ -391,7 +398,7 @@ class Remesher {
     if (suspicious || repairing_) {
       local_.begin(m_);
       local_.merge(m_, v0, v1, q);
-      if (!local_.intersection_free()) { why_ = "c_isect"; return false; };
+      if (!local_.intersection_free()) return false;
     }
     return true;
   }
@@ -450,18 +457,18 @@ class Remesher {
     const Vec3& pd = m_.point(m_.to_vertex(m_.next(o)));
     const Vec3 n1 = area_normal(pa, pb, pc), n2 = area_normal(pb, pa, pd);
     const Vec3 m1 = area_normal(pa, pd, pc), m2 = area_normal(pd, pb, pc);
-    if (degenerate(pa, pd, pc, m1) || degenerate(pd, pb, pc, m2)) { why_ = "f_degen"; return false; };
+    if (degenerate(pa, pd, pc, m1) || degenerate(pd, pb, pc, m2)) return false;
     const Vec3 region = n1 + n2;
     const bool d1 = degenerate(pa, pb, pc, n1), d2 = degenerate(pb, pa, pd, n2);
     for (const Vec3* m : {&m1, &m2}) {
-      if (!turn_ok(*m, region, cos_limit)) { why_ = "f_turn_region"; return false; };
-      if (!d1 && !turn_ok(*m, n1, cos_limit)) { why_ = "f_turn1"; return false; };
-      if (!d2 && !turn_ok(*m, n2, cos_limit)) { why_ = "f_turn2"; return false; };
+      if (!turn_ok(*m, region, cos_limit)) return false;
+      if (!d1 && !turn_ok(*m, n1, cos_limit)) return false;
+      if (!d2 && !turn_ok(*m, n2, cos_limit)) return false;
     }
     if (repairing_) {
       local_.begin(m_);
       local_.flip(m_, e);
-      if (!local_.intersection_free()) { why_ = "f_isect"; return false; }
+      if (!local_.intersection_free()) return false;
       return true;
     }
     bool suspicious = cos_between(n1, n2) < kSuspiciousCos || cos_between(m1, m2) < kSuspiciousCos;
@@ -475,7 +482,7 @@ class Remesher {
     if (suspicious) {
       local_.begin(m_);
       local_.flip(m_, e);
-      if (!local_.intersection_free()) { why_ = "f_isect"; return false; };
+      if (!local_.intersection_free()) return false;
     }
     return true;
   }
@@ -715,32 +722,36 @@ class Remesher {
 
   // --- Repair: the last pass, on the projected mesh.
 
-  /// Smallest angle of the triangles at v and, when given, at w.
-  double star_min_angle(Index v, Index w = kNone) const {
-    double worst = kPi;
+  /// Score of the triangles at v and, when given, at w (the shared ones once).
+  RepairScore star_score(Index v, Index w = kNone) const {
+    RepairScore score;
     for (Index u : {v, w}) {
       if (u == kNone) continue;
       m_.for_each_outgoing(u, [&](Index x) {
-        if (m_.face(x) != kNone) worst = std::min(worst, face_min_angle(m_.face(x)));
+        const Index f = m_.face(x);
+        if (f == kNone) return;
+        const Triangle t = m_.face_vertices(f);
+        if (u == w && std::count(t.begin(), t.end(), v)) return;
+        score.add(m_.point(t[0]), m_.point(t[1]), m_.point(t[2]));
       });
     }
-    return worst;
+    return score;
   }
 
-  /// Smallest angle of the triangles at v were v at q.
-  double moved_star_min_angle(Index v, const Vec3& q) const {
-    double worst = kPi;
+  /// Score of the triangles at v were v at q.
+  RepairScore moved_star_score(Index v, const Vec3& q) const {
+    RepairScore score;
     m_.for_each_outgoing(v, [&](Index x) {
-      if (m_.face(x) != kNone) worst = std::min(worst, min_angle(q, m_.point(m_.to_vertex(x)), m_.point(m_.to_vertex(m_.next(x)))));
+      if (m_.face(x) != kNone) score.add(q, m_.point(m_.to_vertex(x)), m_.point(m_.to_vertex(m_.next(x))));
     });
-    return worst;
+    return score;
   }
 
-  /// The first operation on face f, in this order, that strictly raises the smallest angle of
-  /// the triangles it changes: a flip of one of f's edges (longest first), a collapse of one of
+  /// The first operation on face f, in this order, that improves the triangles it changes (see
+  /// RepairScore; flips: their smallest angle): a flip of one of f's edges (longest first), a collapse of one of
   /// them (shortest first; to either end or to the projected midpoint, whichever is best), a
   /// move of one of f's corners towards the projected average of its neighbours.
-  bool repair_face(Index f) {
+  bool repair_face(Index f, double threshold) {
     Index hs[3];
     double len[3];
     Index h = m_.face_halfedge(f);
@@ -769,7 +780,6 @@ class Remesher {
       if (!flip_geometry_ok(e, turn_cos_)) continue;
       m_.flip_edge(e);
       ++st_.flips;
-      if (std::getenv("SIMREADY_REMESH_DEBUG")) std::fprintf(stderr, "   rflip %u %.2f -> %.2f\n", e, before * 180 / kPi, after * 180 / kPi);
       return true;
     }
     Candidate cand[3];
@@ -778,23 +788,23 @@ class Remesher {
       if (m_.is_hard(e)) continue;
       const int n = collapse_candidates(e, cand);
       int chosen = -1;
-      double chosen_angle = 0;
+      RepairScore chosen_score;
       for (int k = 0; k < n; ++k) {
         Candidate& c = cand[k];
         if (!m_.is_collapse_ok(c.h)) continue;
         const Index v0 = m_.from_vertex(c.h), v1 = m_.to_vertex(c.h);
         const bool v1_moves = c.q != m_.point(v1);
         if (v1_moves && opt_.project) c.q = opt_.project(c.q);
-        const double old = v1_moves ? star_min_angle(v0, v1) : star_min_angle(v0);
-        double angle = 0;
-        if (!collapse_geometry_ok(c.h, c.q, c.q_size, kRepairMaxFactor, &angle)) continue;
-        if (angle > old + kRepairGain && angle > chosen_angle) {
+        // Before: every triangle at v0 (all change or vanish), and at v1 when it moves.
+        const RepairScore old = v1_moves ? star_score(v0, v1) : star_score(v0);
+        RepairScore score;
+        if (!collapse_geometry_ok(c.h, c.q, c.q_size, kRepairMaxFactor, nullptr, &score)) continue;
+        if (score.beats(old, threshold, kRepairGain) && (chosen < 0 || score.preferable_to(chosen_score))) {
           chosen = k;
-          chosen_angle = angle;
+          chosen_score = score;
         }
       }
       if (chosen >= 0) {
-        if (std::getenv("SIMREADY_REMESH_DEBUG")) std::fprintf(stderr, "   rcollapse %u %d -> %.2f\n", e, chosen, chosen_angle * 180 / kPi);
         apply_collapse(cand[chosen]);
         return true;
       }
@@ -809,14 +819,13 @@ class Remesher {
       });
       if (count == 0) continue;
       const Vec3 p = m_.point(v);
-      const double old = star_min_angle(v);
+      const RepairScore old = star_score(v);
       const Vec3 d = mean / count - p;
       for (double s = 1.0; s > 0.2; s *= 0.5) {
         Vec3 q = p + s * d;
         if (opt_.project) q = opt_.project(q);
-        if (!(moved_star_min_angle(v, q) > old + kRepairGain)) continue;
+        if (!moved_star_score(v, q).beats(old, threshold, kRepairMoveGain)) continue;
         if (!move_ok(v, q)) continue;
-        if (std::getenv("SIMREADY_REMESH_DEBUG")) std::fprintf(stderr, "   rmove %u s %.2f %.2f -> %.2f\n", v, s, old * 180 / kPi, moved_star_min_angle(v, q) * 180 / kPi);
         m_.point(v) = q;
         return true;
       }
@@ -824,14 +833,18 @@ class Remesher {
     return false;
   }
 
-  /// Repairs the triangles still below the cleanup threshold after the final projection, where
-  /// the cleanup could not (crumpled places whose every fix turns a triangle by more than the
-  /// usual limits, clusters of nearly coincident vertices whose collapses leave other
-  /// degenerate triangles degenerate for a while) or where that projection made them. Each
-  /// operation must strictly raise the smallest angle of the triangles it changes and is checked
-  /// exactly for local self-intersections; degenerate triangles may stay degenerate (they count
-  /// in the score), none may be created. First with the usual normal-turn limit, then with a
-  /// relaxed one. Collapse and move positions are projected, so the result stays on the surface.
+  /// Repairs the triangles still below the cleanup threshold after the final projection: those
+  /// the cleanup could not fix and those that projection made. Two cases seen on real
+  /// isosurfaces: clusters of nearly coincident vertices (a vertex blown up into a tiny polygon
+  /// fringed by needles), where every operation of the cleanup was refused because it left one
+  /// of the other needles degenerate; and crumpled folds (neighbouring normals 150 degrees
+  /// apart), where tangential relaxation has no meaningful tangent plane and the flips and
+  /// collapses turn triangles too far. Each operation must improve the triangles it changes
+  /// (RepairScore: fewer degenerate ones, or a strictly larger smallest angle) and is checked
+  /// exactly for local self-intersections; a degenerate triangle may stay degenerate, none may be
+  /// created. First with the usual normal-turn limit, then with a relaxed one (an already bad
+  /// triangle is allowed a larger change of shape). Collapse and move positions are projected,
+  /// so the result stays on the reference surface.
   void repair() {
     const double threshold = opt_.min_angle_cleanup_degrees * kPi / 180.0;
     if (!(threshold > 0)) return;
@@ -841,8 +854,7 @@ class Remesher {
       for (int round = 0; round < 10; ++round) {
         std::size_t changes = 0;
         for (Index f = 0; f < m_.num_faces(); ++f)
-          if (!m_.is_removed_face(f) && face_min_angle(f) < threshold) changes += repair_face(f);
-        if (std::getenv("SIMREADY_REMESH_DEBUG")) std::fprintf(stderr, "  repair cos %.2f round %d changes %zu\n", turn_cos, round, changes);
+          if (!m_.is_removed_face(f) && face_min_angle(f) < threshold) changes += repair_face(f, threshold);
         if (changes == 0) break;
       }
     }
@@ -868,87 +880,7 @@ class Remesher {
   bool repairing_ = false;
   /// Largest normal turn (cosine) of a collapse or a vertex move.
   double turn_cos_ = kMaxTurnCos;
- public:
-  const char* why_ = "";
-  void debug_dump();
 };
-
-void Remesher::debug_dump() {
-  update_sizes();
-  const double deg = 180.0 / kPi;
-  int count = 0;
-  std::set<Index> region_faces;
-  for (Index f = 0; f < m_.num_faces(); ++f) {
-    if (m_.is_removed_face(f)) continue;
-    const double a = face_min_angle(f);
-    if (a * deg >= 10) continue;
-    ++count;
-    const Triangle t = m_.face_vertices(f);
-    std::fprintf(stderr, "BAD face %u min %.3f deg  verts %u %u %u\n", f, a * deg, t[0], t[1], t[2]);
-    Vec3 n0 = area_normal(m_.point(t[0]), m_.point(t[1]), m_.point(t[2]));
-    double maxdev = 0;
-    for (Index v : t) {
-      m_.for_each_outgoing(v, [&](Index x) {
-        if (m_.face(x) == kNone) return;
-        Vec3 n = area_normal(m_.point(v), m_.point(m_.to_vertex(x)), m_.point(m_.to_vertex(m_.next(x))));
-        maxdev = std::max(maxdev, std::acos(std::clamp(cos_between(n, n0), -1.0, 1.0)) * deg);
-      });
-      std::fprintf(stderr, "   v%u val %u size %.5f locked %d pos %.6f %.6f %.6f\n", v, m_.valence(v), size_[v], int(locked_[v]),
-                   m_.point(v).x(), m_.point(v).y(), m_.point(v).z());
-    }
-    std::fprintf(stderr, "   max normal dev around %.1f\n", maxdev);
-    Index h = m_.face_halfedge(f);
-    for (int i = 0; i < 3; ++i, h = m_.next(h)) {
-      const Index e = HalfedgeMesh::edge(h);
-      const Index a0 = m_.from_vertex(h), b0 = m_.to_vertex(h);
-      const double len = (m_.point(a0) - m_.point(b0)).norm();
-      std::fprintf(stderr, "   edge %u (%u-%u) len %.3g rel %.3f", e, a0, b0, len, len / edge_size(a0, b0));
-      if (m_.is_flip_ok(e)) {
-        const Index hh = 2 * e, o = hh + 1;
-        const Vec3& pa = m_.point(m_.to_vertex(o));
-        const Vec3& pb = m_.point(m_.to_vertex(hh));
-        const Vec3& pc = m_.point(m_.to_vertex(m_.next(hh)));
-        const Vec3& pd = m_.point(m_.to_vertex(m_.next(o)));
-        const double before = std::min(min_angle(pa, pb, pc), min_angle(pb, pa, pd));
-        const double after = std::min(min_angle(pa, pd, pc), min_angle(pd, pb, pc));
-        why_ = "ok";
-        bool g20 = flip_geometry_ok(e, kQualityFlipTurnCos);
-        const char* w20 = why_;
-        why_ = "ok";
-        bool g60 = flip_geometry_ok(e, kMaxTurnCos);
-        std::fprintf(stderr, " | flip %.2f->%.2f g20 %d(%s) g60 %d(%s)", before * deg, after * deg, g20, w20, g60, why_);
-      } else std::fprintf(stderr, " | flip topo-refused");
-      Candidate cand[3];
-      const int n = collapse_candidates(e, cand);
-      for (int k = 0; k < n; ++k) {
-        if (!m_.is_collapse_ok(cand[k].h)) { std::fprintf(stderr, " | c%d link", k); continue; }
-        double ang = 0;
-        why_ = "ok";
-        bool ok = collapse_geometry_ok(cand[k].h, cand[k].q, cand[k].q_size, 1.6, &ang);
-        std::fprintf(stderr, " | c%d %d(%s) %.2f", k, ok, why_, ang * deg);
-      }
-      std::fprintf(stderr, "\n");
-    }
-    // 3-ring faces
-    std::set<Index> verts(t.begin(), t.end());
-    for (int r = 0; r < 4; ++r) {
-      std::set<Index> nv = verts;
-      for (Index v : verts) m_.for_each_outgoing(v, [&](Index x) { nv.insert(m_.to_vertex(x)); if (m_.face(x) != kNone && r < 3) region_faces.insert(m_.face(x)); });
-      verts = nv;
-    }
-  }
-  std::fprintf(stderr, "BAD total %d\n", count);
-  if (const char* path = std::getenv("SIMREADY_REMESH_DUMP")) {
-    FILE* fp = std::fopen(path, "w");
-    std::map<Index, Index> id;
-    for (Index f : region_faces) for (Index v : m_.face_vertices(f)) if (!id.count(v)) { Index k = id.size(); id[v] = k; }
-    std::vector<Index> inv(id.size());
-    for (auto [v, k] : id) inv[k] = v;
-    for (Index v : inv) std::fprintf(fp, "v %.17g %.17g %.17g %.17g\n", m_.point(v).x(), m_.point(v).y(), m_.point(v).z(), size_[v]);
-    for (Index f : region_faces) { Triangle t = m_.face_vertices(f); std::fprintf(fp, "f %u %u %u\n", id[t[0]]+1, id[t[1]]+1, id[t[2]]+1); }
-    std::fclose(fp);
-  }
-}
 
 }  // namespace
 

@@ -14,7 +14,13 @@
 //
 // After the iterations a quality pass removes the remaining bad triangles (min angle below
 // min_angle_cleanup_degrees) by angle-improving flips, collapses of the short edge of needles and
-// local tangential relaxation, followed by a last projection.
+// local tangential relaxation, followed by a last projection. A final repair then works on the
+// triangles still below that threshold (on the projected mesh, with projected positions): flips,
+// collapses and vertex moves that each improve the triangles they change (fewer degenerate ones,
+// or a larger smallest angle), checked exactly for local self-intersections, first within the
+// usual normal-turn limit and then within 90 degrees. It removes clusters of nearly coincident
+// vertices (which marching cubes leaves where the surface passes through a grid corner) and the
+// needles of crumpled folds.
 //
 // Guarantees: every operation keeps the mesh an oriented 2-manifold with the same topology (genus,
 // components, boundaries): collapses check the link condition; no operation is applied if it
