@@ -332,18 +332,21 @@ ConvertResult convert(const Mesh& source, const ConvertOptions& options) {
   if (parts.empty()) throw InputError("input", "no part with a non-zero extent to convert");
 
   // --- memory check before any allocation ------------------------------------------------------
-  // Every part's level set lives until the CSG is done, so the parts' needs add up.
+  // Every part's level set lives until the CSG is done, so those add up; the voxelization of one
+  // part at a time comes on top.
   const std::size_t max_memory = options.max_memory_bytes ? options.max_memory_bytes : default_max_memory();
-  std::size_t total_need = 0;
+  std::size_t kept_bytes = 0, largest_voxelization = 0;
   for (const auto& part : parts) {
     const std::size_t need = sdf::estimate_voxelize_bytes(part->area, part->voxel_size, options.band_voxels);
-    total_need += need;
+    kept_bytes += sdf::estimate_level_set_bytes(part->area, part->voxel_size, options.band_voxels);
+    largest_voxelization = std::max(largest_voxelization, need);
     if (need > max_memory)
       throw InputError("part '" + part->name + "'",
                        fmt::format("voxel size {:.4g} needs an estimated {} (limit {}, --max-memory); lower --resolution "
                                    "or raise --voxel-size",
                                    part->voxel_size, gib(need), gib(max_memory)));
   }
+  const std::size_t total_need = kept_bytes + largest_voxelization;
   if (total_need > max_memory)
     throw InputError("input", fmt::format("the {} parts need an estimated {} together (limit {}, --max-memory); lower "
                                           "--resolution or raise --voxel-size",

@@ -365,12 +365,24 @@ LevelSet voxelize_with_flood_fill_sign(const TriangleSoup& soup, double voxel_si
   return wrap(grid);
 }
 
+namespace {
+
+/// Active voxels of the band's two sides over the surface, with margin for curvature and corners.
+double estimate_band_voxels(double surface_area, double voxel_size, double band_voxels) {
+  return 1.5 * (2.0 * band_voxels + 1.0) * surface_area / (voxel_size * voxel_size);
+}
+
+}  // namespace
+
 std::size_t estimate_voxelize_bytes(double surface_area, double voxel_size, double band_voxels) {
-  // Active voxels: the band's two sides over the surface, with margin for curvature and corners.
-  const double voxels = 1.5 * (2.0 * band_voxels + 1.0) * surface_area / (voxel_size * voxel_size);
   // ~4 bytes per value in partly filled 8^3 leaves (x4 fill factor), plus meshToVolume's
-  // intermediate index and mask grids.
-  return static_cast<std::size_t>(voxels * 40.0) + (std::size_t(64) << 20);
+  // intermediate index and mask grids, plus a fixed share for the hierarchy and the process.
+  return static_cast<std::size_t>(estimate_band_voxels(surface_area, voxel_size, band_voxels) * 40.0) + (std::size_t(64) << 20);
+}
+
+std::size_t estimate_level_set_bytes(double surface_area, double voxel_size, double band_voxels) {
+  // Float values in partly filled leaves, with their masks.
+  return static_cast<std::size_t>(estimate_band_voxels(surface_area, voxel_size, band_voxels) * 10.0);
 }
 
 namespace {

@@ -60,8 +60,11 @@ LevelSet voxelize(const TriangleSoup& soup, double voxel_size, double band_voxel
 /// measured against (benchmarks), not used by the pipeline.
 LevelSet voxelize_with_flood_fill_sign(const TriangleSoup& soup, double voxel_size, double band_voxels = 3.0);
 
-/// Estimated peak bytes of voxelizing a soup of this total area at this voxel size.
+/// Estimated peak bytes while voxelizing a soup of this total area at this voxel size
+/// (OpenVDB's intermediate grids, the winding-number hierarchy, the band itself).
 std::size_t estimate_voxelize_bytes(double surface_area, double voxel_size, double band_voxels = 3.0);
+/// Estimated bytes of the finished level set, which stays in memory until the CSG is done.
+std::size_t estimate_level_set_bytes(double surface_area, double voxel_size, double band_voxels = 3.0);
 
 /// a := a ∪ b, a := a ∩ b, a := a \ (b grown by clearance). b is resampled to a's voxels when
 /// they differ; b itself is left unchanged.
