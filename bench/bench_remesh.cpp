@@ -8,6 +8,7 @@
 #include "simready/mesh/triangulate.hpp"
 #include "simready/mesh/weld.hpp"
 #include "simready/remesh/remesh.hpp"
+#include "../tests/shapes.hpp"
 
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 #include <CGAL/Polygon_mesh_processing/remesh.h>
@@ -38,38 +39,7 @@ std::filesystem::path data_dir() {
 }
 
 /// Geodesic sphere with 20 n^2 triangles (n = 50: 50,000).
-TriangleSurface icosphere(int n) {
-  const double t = (1 + std::sqrt(5.0)) / 2;
-  const std::vector<Vec3> ico = {{-1, t, 0}, {1, t, 0}, {-1, -t, 0}, {1, -t, 0}, {0, -1, t}, {0, 1, t},
-                                 {0, -1, -t}, {0, 1, -t}, {t, 0, -1}, {t, 0, 1}, {-t, 0, -1}, {-t, 0, 1}};
-  const int faces[20][3] = {{0, 11, 5}, {0, 5, 1}, {0, 1, 7}, {0, 7, 10}, {0, 10, 11}, {1, 5, 9}, {5, 11, 4},
-                            {11, 10, 2}, {10, 7, 6}, {7, 1, 8}, {3, 9, 4}, {3, 4, 2}, {3, 2, 6}, {3, 6, 8},
-                            {3, 8, 9}, {4, 9, 5}, {2, 4, 11}, {6, 2, 10}, {8, 6, 7}, {9, 8, 1}};
-  TriangleSurface s;
-  std::map<std::array<double, 3>, Index> index;  // exact weld: shared edge points are bit-identical
-  auto weld = [&](const Vec3& p) {
-    const auto [it, added] = index.emplace(std::array<double, 3>{p.x(), p.y(), p.z()}, Index(s.points.size()));
-    if (added) s.points.push_back(p);
-    return it->second;
-  };
-  for (const auto& f : faces) {
-    auto point = [&](int i, int j) {
-      const int k = n - i - j;
-      Vec3 p = Vec3::Zero();
-      if (k) p += double(k) * ico[f[0]];
-      if (i) p += double(i) * ico[f[1]];
-      if (j) p += double(j) * ico[f[2]];
-      return weld(p / double(n));
-    };
-    for (int i = 0; i < n; ++i)
-      for (int j = 0; i + j < n; ++j) {
-        s.triangles.push_back({point(i, j), point(i + 1, j), point(i, j + 1)});
-        if (i + j + 2 <= n) s.triangles.push_back({point(i + 1, j), point(i + 1, j + 1), point(i, j + 1)});
-      }
-  }
-  for (Vec3& p : s.points) p.normalize();
-  return s;
-}
+TriangleSurface icosphere(int n) { return simready::test::as<TriangleSurface>(simready::test::geodesic_sphere(n)); }
 
 double mean_edge_length(const TriangleSurface& s) {
   double sum = 0;

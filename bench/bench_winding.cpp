@@ -6,6 +6,7 @@
 #include "simready/mesh/triangle_bvh.hpp"
 #include "simready/mesh/triangulate.hpp"
 #include "simready/sdf/winding_number.hpp"
+#include "../tests/shapes.hpp"
 
 #include <benchmark/benchmark.h>
 #include <tbb/blocked_range.h>
@@ -38,50 +39,13 @@ struct Model {
   double radius = 1;           ///< half the bounding box diagonal
 };
 
-/// Icosahedron subdivided \p levels times onto the unit sphere: 20 * 4^levels triangles.
-Model icosphere(int levels) {
-  Model m;
-  const double phi = (1 + std::sqrt(5.0)) / 2;
-  for (double a : {-1.0, 1.0})
-    for (double b : {-phi, phi}) {
-      m.points.emplace_back(a, b, 0);
-      m.points.emplace_back(0, a, b);
-      m.points.emplace_back(b, 0, a);
-    }
-  auto adjacent = [&](Index i, Index j) { return std::abs((m.points[i] - m.points[j]).norm() - 2.0) < 1e-9; };
-  for (Index i = 0; i < 12; ++i)
-    for (Index j = i + 1; j < 12; ++j)
-      for (Index k = j + 1; k < 12; ++k)
-        if (adjacent(i, j) && adjacent(j, k) && adjacent(i, k)) {
-          const bool outward = (m.points[j] - m.points[i]).cross(m.points[k] - m.points[i]).dot(m.points[i]) > 0;
-          m.triangles.push_back(outward ? Triangle{i, j, k} : Triangle{i, k, j});
-        }
-  for (Vec3& p : m.points) p.normalize();
-  for (int level = 0; level < levels; ++level) {
-    std::map<std::pair<Index, Index>, Index> midpoint;
-    auto middle = [&](Index a, Index b) {
-      const auto key = std::minmax(a, b);
-      if (auto it = midpoint.find(key); it != midpoint.end()) return it->second;
-      m.points.push_back((m.points[a] + m.points[b]).normalized());
-      return midpoint[key] = static_cast<Index>(m.points.size() - 1);
-    };
-    std::vector<Triangle> finer;
-    for (const Triangle& t : m.triangles) {
-      const Index ab = middle(t[0], t[1]), bc = middle(t[1], t[2]), ca = middle(t[2], t[0]);
-      finer.insert(finer.end(), {Triangle{t[0], ab, ca}, Triangle{t[1], bc, ab}, Triangle{t[2], ca, bc}, Triangle{ab, bc, ca}});
-    }
-    m.triangles = std::move(finer);
-  }
-  return m;
-}
-
 /// The named model, loaded once; null when it is a real model that is not on this machine.
 const Model* model(const std::string& name) {
   static std::map<std::string, std::unique_ptr<Model>> cache;
   if (auto it = cache.find(name); it != cache.end()) return it->second.get();
   std::unique_ptr<Model> m;
   if (name == "icosphere82k") {
-    m = std::make_unique<Model>(icosphere(6));
+    m = std::make_unique<Model>(simready::test::as<Model>(simready::test::icosphere(6)));
   } else {
     const std::string path = (data_dir() / name).string();
     if (std::filesystem::exists(path)) {

@@ -5,6 +5,7 @@
 #include "simready/mesh/triangle_bvh.hpp"
 #include "simready/mesh/triangulate.hpp"
 #include "simready/sdf/winding_number.hpp"
+#include "shapes.hpp"
 #include "test_support.hpp"
 
 #include <algorithm>
@@ -23,55 +24,8 @@ using simready::Vec3;
 
 namespace {
 
-struct Soup {
-  std::vector<Vec3> points;
-  std::vector<Triangle> triangles;
-};
-
-/// Icosahedron subdivided \p levels times and pushed onto the sphere: 20 * 4^levels triangles,
-/// oriented outward.
-Soup icosphere(int levels, double radius = 1.0, const Vec3& centre = Vec3::Zero()) {
-  Soup s;
-  const double phi = (1 + std::sqrt(5.0)) / 2;
-  for (double a : {-1.0, 1.0})
-    for (double b : {-phi, phi}) {
-      s.points.emplace_back(a, b, 0);
-      s.points.emplace_back(0, a, b);
-      s.points.emplace_back(b, 0, a);
-    }
-  // The faces are the vertex triples at mutual distance 2 (the edge length of these coordinates).
-  auto adjacent = [&](Index i, Index j) { return std::abs((s.points[i] - s.points[j]).norm() - 2.0) < 1e-9; };
-  for (Index i = 0; i < 12; ++i)
-    for (Index j = i + 1; j < 12; ++j)
-      for (Index k = j + 1; k < 12; ++k)
-        if (adjacent(i, j) && adjacent(j, k) && adjacent(i, k)) {
-          const Vec3 n = (s.points[j] - s.points[i]).cross(s.points[k] - s.points[i]);
-          if (n.dot(s.points[i]) > 0) s.triangles.push_back({i, j, k});
-          else s.triangles.push_back({i, k, j});
-        }
-  for (Vec3& p : s.points) p.normalize();
-  for (int level = 0; level < levels; ++level) {
-    std::map<std::pair<Index, Index>, Index> midpoint;
-    auto middle = [&](Index a, Index b) {
-      const auto key = std::minmax(a, b);
-      auto it = midpoint.find(key);
-      if (it != midpoint.end()) return it->second;
-      s.points.push_back((s.points[a] + s.points[b]).normalized());
-      return midpoint[key] = static_cast<Index>(s.points.size() - 1);
-    };
-    std::vector<Triangle> finer;
-    for (const Triangle& t : s.triangles) {
-      const Index ab = middle(t[0], t[1]), bc = middle(t[1], t[2]), ca = middle(t[2], t[0]);
-      finer.push_back({t[0], ab, ca});
-      finer.push_back({t[1], bc, ab});
-      finer.push_back({t[2], ca, bc});
-      finer.push_back({ab, bc, ca});
-    }
-    s.triangles = std::move(finer);
-  }
-  for (Vec3& p : s.points) p = centre + radius * p;
-  return s;
-}
+using Soup = simready::test::Shape;
+using simready::test::icosphere;
 
 /// Random triangles of mixed sizes in the unit cube, a few of them degenerate on purpose.
 Soup random_soup(std::size_t count, std::mt19937& rng) {

@@ -7,6 +7,8 @@
 #include "simready/sdf/level_set.hpp"
 #include "simready/tet/tetgen_check.hpp"
 
+#include "shapes.hpp"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -23,35 +25,7 @@ const double kPi = std::acos(-1.0);
 
 /// Icosphere by subdivision: closed, outward, well shaped.
 TriangleSoup icosphere(const Vec3& center, double radius, int levels) {
-  const double t = (1.0 + std::sqrt(5.0)) / 2.0;
-  TriangleSoup s;
-  s.points = {{-1, t, 0}, {1, t, 0}, {-1, -t, 0}, {1, -t, 0}, {0, -1, t}, {0, 1, t},
-              {0, -1, -t}, {0, 1, -t}, {t, 0, -1}, {t, 0, 1}, {-t, 0, -1}, {-t, 0, 1}};
-  s.triangles = {{0, 11, 5}, {0, 5, 1}, {0, 1, 7}, {0, 7, 10}, {0, 10, 11}, {1, 5, 9}, {5, 11, 4},
-                 {11, 10, 2}, {10, 7, 6}, {7, 1, 8}, {3, 9, 4}, {3, 4, 2}, {3, 2, 6}, {3, 6, 8},
-                 {3, 8, 9}, {4, 9, 5}, {2, 4, 11}, {6, 2, 10}, {8, 6, 7}, {9, 8, 1}};
-  for (auto& p : s.points) p.normalize();
-  for (int l = 0; l < levels; ++l) {
-    std::map<std::pair<Index, Index>, Index> mid;
-    auto midpoint = [&](Index a, Index b) {
-      const auto key = std::make_pair(std::min(a, b), std::max(a, b));
-      auto it = mid.find(key);
-      if (it != mid.end()) return it->second;
-      s.points.push_back((s.points[a] + s.points[b]).normalized());
-      return mid[key] = static_cast<Index>(s.points.size() - 1);
-    };
-    std::vector<Triangle> next;
-    for (const Triangle& tri : s.triangles) {
-      const Index a = midpoint(tri[0], tri[1]), b = midpoint(tri[1], tri[2]), c = midpoint(tri[2], tri[0]);
-      next.push_back({tri[0], a, c});
-      next.push_back({tri[1], b, a});
-      next.push_back({tri[2], c, b});
-      next.push_back({a, b, c});
-    }
-    s.triangles = std::move(next);
-  }
-  for (auto& p : s.points) p = center + radius * p;
-  return s;
+  return simready::test::as<TriangleSoup>(simready::test::icosphere(levels, radius, center));
 }
 
 TriangleSoup merged(const TriangleSoup& a, const TriangleSoup& b) {

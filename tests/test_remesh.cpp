@@ -9,6 +9,7 @@
 #include "simready/remesh/halfedge_mesh.hpp"
 #include "simready/remesh/remesh.hpp"
 #include "simready/remesh/sizing.hpp"
+#include "shapes.hpp"
 #include "test_support.hpp"
 
 #include <gtest/gtest.h>
@@ -48,36 +49,8 @@ struct PointWelder {
 };
 
 /// Geodesic sphere: every icosahedron face cut into n^2 triangles, points pushed onto the sphere.
-/// Points on shared icosahedron edges are computed by the same two-term sums from both faces,
-/// hence bit-identical and welded exactly.
 TriangleSurface icosphere(int n, double radius = 1.0) {
-  const double t = (1 + std::sqrt(5.0)) / 2;
-  const std::vector<Vec3> ico = {{-1, t, 0}, {1, t, 0}, {-1, -t, 0}, {1, -t, 0}, {0, -1, t}, {0, 1, t},
-                                 {0, -1, -t}, {0, 1, -t}, {t, 0, -1}, {t, 0, 1}, {-t, 0, -1}, {-t, 0, 1}};
-  const int faces[20][3] = {{0, 11, 5}, {0, 5, 1}, {0, 1, 7}, {0, 7, 10}, {0, 10, 11}, {1, 5, 9}, {5, 11, 4},
-                            {11, 10, 2}, {10, 7, 6}, {7, 1, 8}, {3, 9, 4}, {3, 4, 2}, {3, 2, 6}, {3, 6, 8},
-                            {3, 8, 9}, {4, 9, 5}, {2, 4, 11}, {6, 2, 10}, {8, 6, 7}, {9, 8, 1}};
-  TriangleSurface s;
-  std::vector<Vec3> flat;  // unprojected, for welding
-  PointWelder weld{{}, &flat};
-  for (const auto& f : faces) {
-    const Vec3 &A = ico[f[0]], &B = ico[f[1]], &C = ico[f[2]];
-    auto point = [&](int i, int j) {  // i steps towards B, j towards C
-      const int k = n - i - j;
-      Vec3 p = Vec3::Zero();
-      if (k) p += double(k) * A;
-      if (i) p += double(i) * B;
-      if (j) p += double(j) * C;
-      return weld(p / double(n));
-    };
-    for (int i = 0; i < n; ++i)
-      for (int j = 0; i + j < n; ++j) {
-        s.triangles.push_back({point(i, j), point(i + 1, j), point(i, j + 1)});
-        if (i + j + 2 <= n) s.triangles.push_back({point(i + 1, j), point(i + 1, j + 1), point(i, j + 1)});
-      }
-  }
-  for (const Vec3& p : flat) s.points.push_back(radius * p.normalized());
-  return s;
+  return simready::test::as<TriangleSurface>(simready::test::geodesic_sphere(n, radius));
 }
 
 /// Latitude-longitude sphere; the ring at theta = pi/2 (when rings is even) lies exactly on z = 0.

@@ -322,7 +322,13 @@ ConvertResult convert(const Mesh& source, const ConvertOptions& options) {
       }
     part->source_edge_length = average_edge_length(source, p);
     const double longest = part->bbox.diagonal().maxCoeff();
-    part->voxel_size = options.voxel_size > 0 ? options.voxel_size : longest / std::max(options.resolution, 8);
+    // Each part gets `resolution` voxels along its own longest side, but no part is voxelized
+    // finer than 4 x resolution across the whole model: a model's tiny helper parts (eyes, teeth,
+    // joint markers) would otherwise cost as much as its body.
+    const double model_longest = bounding_box(source).diagonal().maxCoeff();
+    part->voxel_size = options.voxel_size > 0
+                           ? options.voxel_size
+                           : std::max(longest, model_longest / 4.0) / std::max(options.resolution, 8);
     if (!(part->voxel_size > 0)) {
       result.warnings.push_back("part '" + part->name + "' is flat or empty (zero extent): skipped");
       continue;
@@ -339,6 +345,9 @@ ConvertResult convert(const Mesh& source, const ConvertOptions& options) {
   for (const auto& part : parts) {
     const std::size_t need = sdf::estimate_voxelize_bytes(part->area, part->voxel_size, options.band_voxels);
     kept_bytes += sdf::estimate_level_set_bytes(part->area, part->voxel_size, options.band_voxels);
+    // The isosurfaces and their search trees (own, and copies near neighbours) coexist too:
+    // about 2 triangles per voxel of area, ~400 bytes each with their trees.
+    kept_bytes += static_cast<std::size_t>(800.0 * part->area / (part->voxel_size * part->voxel_size));
     largest_voxelization = std::max(largest_voxelization, need);
     if (need > max_memory)
       throw InputError("part '" + part->name + "'",

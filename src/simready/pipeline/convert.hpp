@@ -31,7 +31,8 @@ CsgStep parse_csg_step(const std::string& text);
 using ProgressFn = std::function<void(const std::string& stage, const std::string& part, double fraction)>;
 
 struct ConvertOptions {
-  int resolution = 256;        ///< voxels along the longest bounding-box side of each part
+  int resolution = 256;        ///< voxels along the longest bounding-box side of each part (at most
+                               ///< 4 x resolution along the whole model's)
   double voxel_size = 0;       ///< > 0: the same voxel size for every part, overriding resolution
   double band_voxels = 3;      ///< narrow-band half width
   double edge_length = 0;      ///< 0: the part's source average edge length, clamped to [1, 8] voxels

@@ -64,14 +64,15 @@ openvdb::FloatGrid::Ptr unsigned_band(const TriangleSoup& soup, const openvdb::m
 /// Signs the unsigned band by the winding number. Evaluating it at every voxel is the expensive
 /// part of robust voxelization, and mostly redundant: two neighbouring voxel centres whose
 /// distances to the mesh add up to at least the voxel size have no mesh between them, so they
-/// share a side. Voxels closer than one voxel to the mesh are evaluated (in parallel); the sign
+/// share a side. Voxels closer than half a voxel to the mesh are evaluated (in parallel); the sign
 /// then spreads breadth-first to the others through such surface-free steps, and any voxel the
 /// spread cannot reach is evaluated too. (Caps over holes, where the side changes away from the
 /// mesh, are recomputed afterwards by activate_caps.)
 /// \return the number of winding-number evaluations.
 std::size_t sign_band(openvdb::FloatGrid& grid, const FastWindingNumber& winding, double voxel_size) {
   const float tiny = static_cast<float>(1e-6 * voxel_size);  // no voxel exactly on the isovalue
-  const float near = static_cast<float>(voxel_size);
+  const float near = static_cast<float>(voxel_size);        // steps shorter than this may cross the mesh
+  const float evaluate_below = static_cast<float>(0.5 * voxel_size);  // pins the side next to the mesh
   const openvdb::math::Transform& xform = grid.constTransform();
   auto side_at = [&](const openvdb::Coord& ijk) {
     const openvdb::Vec3d w = xform.indexToWorld(ijk);
@@ -88,7 +89,7 @@ std::size_t sign_band(openvdb::FloatGrid& grid, const FastWindingNumber& winding
       std::size_t count = 0;
       for (auto it = leaf.beginValueOn(); it; ++it) {
         const float distance = std::max(std::abs(*it), tiny);
-        if (distance < near) {
+        if (distance < evaluate_below) {
           it.setValue(side_at(it.getCoord()) * distance);
           ++count;
         } else {
@@ -102,14 +103,14 @@ std::size_t sign_band(openvdb::FloatGrid& grid, const FastWindingNumber& winding
     masks.foreach([&](openvdb::BoolTree::LeafNodeType& leaf, std::size_t) {
       auto reader = grid.getConstAccessor();
       for (auto it = leaf.beginValueOn(); it; ++it)
-        if (std::abs(reader.getValue(it.getCoord())) < near) it.setValueOff();
+        if (std::abs(reader.getValue(it.getCoord())) < evaluate_below) it.setValueOff();
     });
     (void)values;
   }
   // Breadth-first spread from the evaluated voxels.
   std::vector<openvdb::Coord> queue;
   for (auto it = grid.cbeginValueOn(); it; ++it)
-    if (std::abs(*it) < near) queue.push_back(it.getCoord());
+    if (std::abs(*it) < evaluate_below) queue.push_back(it.getCoord());
   auto value = grid.getAccessor();
   auto mask = unknown->getAccessor();
   const openvdb::Coord steps[6] = {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1}};
@@ -179,7 +180,9 @@ std::size_t activate_caps(openvdb::FloatGrid& grid, const TriangleSoup& soup, co
     const int a = static_cast<int>(i % nx), b = static_cast<int>((i / nx) % ny), c = static_cast<int>(i / (std::size_t(nx) * ny));
     const Vec3 p = lattice_point(a, b, c);
     w[i] = static_cast<float>(winding(p));
-    d[i] = static_cast<float>(std::sqrt(bvh.closest_point(p).squared_distance));
+    // Only "farther than a lattice edge or not" matters: a bounded query prunes most of the tree.
+    const TriangleBVH::Hit hit = bvh.closest_point(p, kBlock * voxel_size);
+    d[i] = static_cast<float>(hit.triangle == kNone ? kBlock * voxel_size : std::sqrt(hit.squared_distance));
   });
   // Blocks (lattice cells) next to an unexplained crossing, dilated by one block.
   std::vector<char> marked(count, 0);
