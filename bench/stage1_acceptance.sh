@@ -5,7 +5,7 @@
 set -uo pipefail
 cd "$(dirname "$0")/.."
 DATA="${SIMREADY_DATA_DIR:-../shared/data}"
-OUT=bench/results/stage1
+OUT="${STAGE1_OUT:-bench/results/stage1}"
 mkdir -p "$OUT"
 : > "$OUT/runs.tsv"
 find "$DATA" -type f \( -name '*.obj' -o -name '*.off' -o -name '*.stl' -o -name '*.ply' -o -name '*.glb' \) | sort |
