@@ -133,3 +133,38 @@ INSTANTIATE_TEST_SUITE_P(Data, ConvertRealModel,
                              if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
                            return s;
                          });
+
+// Issue 3's quality figures on the clean models at default settings (resolution 256).
+class ConvertCleanModel : public ::testing::TestWithParam<const char*> {};
+
+TEST_P(ConvertCleanModel, TrianglesAreWellShaped) {
+  SIMREADY_REQUIRE_MODEL(path, GetParam());
+  const nlohmann::json j = convert_model(path);
+  for (const auto& p : j["parts"]) {
+    EXPECT_GE(p["quality"]["fraction_angles_at_least_25_degrees"].get<double>(), 0.99);
+    EXPECT_EQ(p["quality"]["angles_below_10_degrees"], 0);
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Data, ConvertCleanModel,
+                         ::testing::Values("classic_uv/spot_triangulated.obj", "classic_uv/bob_tri.obj",
+                                           "anatomical_nouv/cgal_femur.off",
+                                           "anatomical_uv/makehuman_body_only_EXTRACTED.obj"),
+                         [](const auto& info) {
+                           std::string s = fs::path(info.param).stem().string();
+                           for (char& c : s)
+                             if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
+                           return s;
+                         });
+
+TEST(ConvertCleanModel, SpotAndBobStayWithinATenthOfAnEdgeOfTheSource) {
+  // The paper's RSD (distance / source edge length) on the two clean UV models.
+  for (const char* name : {"classic_uv/spot_triangulated.obj", "classic_uv/bob_tri.obj"}) {
+    SIMREADY_REQUIRE_MODEL(path, name);
+    SCOPED_TRACE(path);
+    const nlohmann::json j = convert_model(path);
+    const auto& d = j["parts"][0]["distance_to_source"]["result_to_source"];
+    EXPECT_LE(d["rsd_max"].get<double>(), 0.10);
+    EXPECT_LT(d["fraction_beyond_threshold"].get<double>(), 0.001);  // no surface lost or invented
+  }
+}
