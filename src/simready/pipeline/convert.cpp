@@ -120,6 +120,16 @@ nlohmann::json verify_topology(const sdf::TriangleSoup& s, bool* ok) {
 }
 
 
+/// Appends \p from to \p into, renumbering its points after those already there.
+void append_soup(sdf::TriangleSoup& into, const sdf::TriangleSoup& from) {
+  const Index offset = static_cast<Index>(into.points.size());
+  into.points.insert(into.points.end(), from.points.begin(), from.points.end());
+  for (Triangle t : from.triangles) {
+    for (Index& q : t) q += offset;
+    into.triangles.push_back(t);
+  }
+}
+
 /// Removes the connected components enclosing less than \p min_volume: specks a simulation has no
 /// use for. \return how many were removed.
 std::size_t drop_fragments(sdf::TriangleSoup& soup, double min_volume) {
@@ -292,6 +302,7 @@ ConvertResult convert(const Mesh& source, const ConvertOptions& options) {
   // --- parts ---------------------------------------------------------------------------------
   auto t0 = Clock::now();
   const Mesh tri = triangulate(source);
+  const double model_longest = bounding_box(source).diagonal().maxCoeff();
   std::vector<std::unique_ptr<Part>> parts;
   for (Index p = 0; p < source.part_names.size(); ++p) {
     auto part = std::make_unique<Part>();
@@ -325,7 +336,6 @@ ConvertResult convert(const Mesh& source, const ConvertOptions& options) {
     // Each part gets `resolution` voxels along its own longest side, but no part is voxelized
     // finer than 4 x resolution across the whole model: a model's tiny helper parts (eyes, teeth,
     // joint markers) would otherwise cost as much as its body.
-    const double model_longest = bounding_box(source).diagonal().maxCoeff();
     part->voxel_size = options.voxel_size > 0
                            ? options.voxel_size
                            : std::max(longest, model_longest / 4.0) / std::max(options.resolution, 8);
@@ -549,13 +559,8 @@ ConvertResult convert(const Mesh& source, const ConvertOptions& options) {
     sdf::TriangleSoup all;
     std::vector<Index> triangle_part;
     for (std::size_t i = 0; i < kept.size(); ++i) {
-      const Index offset = static_cast<Index>(all.points.size());
-      all.points.insert(all.points.end(), kept[i]->result.points.begin(), kept[i]->result.points.end());
-      for (Triangle t : kept[i]->result.triangles) {
-        for (Index& q : t) q += offset;
-        all.triangles.push_back(t);
-        triangle_part.push_back(static_cast<Index>(i));
-      }
+      append_soup(all, kept[i]->result);
+      triangle_part.resize(all.triangles.size(), static_cast<Index>(i));
     }
     per_part.assign(kept.size(), 0);
     touching.clear();
@@ -604,14 +609,7 @@ ConvertResult convert(const Mesh& source, const ConvertOptions& options) {
   t0 = Clock::now();
   progress("distance", "", 0.0);
   sdf::TriangleSoup whole_source;
-  for (const auto& p : parts) {
-    const Index offset = static_cast<Index>(whole_source.points.size());
-    whole_source.points.insert(whole_source.points.end(), p->source.points.begin(), p->source.points.end());
-    for (Triangle t : p->source.triangles) {
-      for (Index& q : t) q += offset;
-      whole_source.triangles.push_back(t);
-    }
-  }
+  for (const auto& p : parts) append_soup(whole_source, p->source);
   const BoundingBox source_box = bounding_box(source);
   const double diagonal = source_box.diagonal().norm();
   const double source_edge = average_edge_length(source);
@@ -624,14 +622,7 @@ ConvertResult convert(const Mesh& source, const ConvertOptions& options) {
         p->source_edge_length, 1.5 * p->voxel_size));
   }
   sdf::TriangleSoup all;
-  for (Part* p : kept) {
-    const Index offset = static_cast<Index>(all.points.size());
-    all.points.insert(all.points.end(), p->result.points.begin(), p->result.points.end());
-    for (Triangle t : p->result.triangles) {
-      for (Index& q : t) q += offset;
-      all.triangles.push_back(t);
-    }
-  }
+  for (Part* p : kept) append_soup(all, p->result);
   const TriangleBVH all_tree(all.points, all.triangles);
   const TriangleBVH whole_source_tree(whole_source.points, whole_source.triangles);
   const metrics::SurfaceDistance total_distance = metrics::surface_distance(

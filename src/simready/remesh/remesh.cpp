@@ -617,6 +617,16 @@ class Remesher {
 
   // --- Quality pass.
 
+  /// The smaller minimum angle of the two triangles at interior edge e, before and after flipping it.
+  std::pair<double, double> flip_min_angles(Index e) const {
+    const Index h = 2 * e, o = h + 1;
+    const Vec3& pa = m_.point(m_.to_vertex(o));
+    const Vec3& pb = m_.point(m_.to_vertex(h));
+    const Vec3& pc = m_.point(m_.to_vertex(m_.next(h)));
+    const Vec3& pd = m_.point(m_.to_vertex(m_.next(o)));
+    return {std::min(min_angle(pa, pb, pc), min_angle(pb, pa, pd)), std::min(min_angle(pa, pd, pc), min_angle(pd, pb, pc))};
+  }
+
   /// Flips that raise the smaller of the two triangles' minimum angles (the local Delaunay
   /// criterion expressed directly in what we optimise), with the surface bent by at most 20
   /// degrees.
@@ -624,13 +634,7 @@ class Remesher {
     std::size_t flips = 0;
     for (Index e = 0; e < m_.num_edges(); ++e) {
       if (m_.is_removed_edge(e) || m_.is_hard(e) || m_.is_boundary_edge(e)) continue;
-      const Index h = 2 * e, o = h + 1;
-      const Vec3& pa = m_.point(m_.to_vertex(o));
-      const Vec3& pb = m_.point(m_.to_vertex(h));
-      const Vec3& pc = m_.point(m_.to_vertex(m_.next(h)));
-      const Vec3& pd = m_.point(m_.to_vertex(m_.next(o)));
-      const double before = std::min(min_angle(pa, pb, pc), min_angle(pb, pa, pd));
-      const double after = std::min(min_angle(pa, pd, pc), min_angle(pd, pb, pc));
+      const auto [before, after] = flip_min_angles(e);
       if (after <= before + 1e-3) continue;  // strict gain, so flipping terminates
       if (!m_.is_flip_ok(e)) continue;
       if (!flip_geometry_ok(e, kQualityFlipTurnCos)) continue;
@@ -769,13 +773,7 @@ class Remesher {
     for (Index hh : hs) {
       const Index e = HalfedgeMesh::edge(hh);
       if (m_.is_hard(e) || m_.is_boundary_edge(e) || !m_.is_flip_ok(e)) continue;
-      const Index a = 2 * e, o = a + 1;
-      const Vec3& pa = m_.point(m_.to_vertex(o));
-      const Vec3& pb = m_.point(m_.to_vertex(a));
-      const Vec3& pc = m_.point(m_.to_vertex(m_.next(a)));
-      const Vec3& pd = m_.point(m_.to_vertex(m_.next(o)));
-      const double before = std::min(min_angle(pa, pb, pc), min_angle(pb, pa, pd));
-      const double after = std::min(min_angle(pa, pd, pc), min_angle(pd, pb, pc));
+      const auto [before, after] = flip_min_angles(e);
       if (!(after > before + kRepairGain)) continue;
       if (!flip_geometry_ok(e, turn_cos_)) continue;
       m_.flip_edge(e);
