@@ -15,6 +15,7 @@
 #include <exception>
 #include <fstream>
 #include <iostream>
+#include <filesystem>
 #include <memory>
 #include <new>
 
@@ -74,7 +75,7 @@ class ProgressBar {
 
 struct ConvertArgs {
   std::string input, output, report;
-  std::string merge = "none", priority, project = "source", uv_transfer = "none";
+  std::string merge = "none", priority, project = "source", uv_transfer = "cut";
   std::vector<std::string> csg;
   double max_memory_gib = 0;
   bool no_tetgen = false, quiet = false;
@@ -99,8 +100,6 @@ int run_convert(ConvertArgs& args) {
   const std::string out_ext = io::lowercase_extension(args.output);
   if (out_ext != "obj" && out_ext != "ply")
     throw InputError(args.output, "output must be an .obj or .ply file");
-  if (args.uv_transfer != "none")
-    throw InputError("--uv-transfer", "'" + args.uv_transfer + "' arrives with stage 2; this build transfers no UVs (use none)");
   pipeline::ConvertOptions& o = args.options;
   o.merge = args.merge == "all" ? pipeline::MergeMode::all : pipeline::MergeMode::none;
   o.priority = split_commas(args.priority);
@@ -127,6 +126,16 @@ int run_convert(ConvertArgs& args) {
     std::cerr << "simready: error: no output written: the result is not simulation ready\n";
     return kExitInternal;
   }
+  // The source's material libraries, referenced from where the output is written, so the
+  // original textures apply unchanged.
+  for (std::string& lib : result.output.material_libraries) {
+    namespace fs = std::filesystem;
+    const fs::path from = fs::path(source.source_dir.empty() ? "." : source.source_dir) / lib;
+    std::error_code ec;
+    const fs::path out_dir = fs::absolute(fs::path(args.output), ec).parent_path();
+    const fs::path rel = fs::relative(fs::absolute(from, ec), out_dir, ec);
+    if (!ec && !rel.empty()) lib = rel.generic_string();
+  }
   if (out_ext == "obj")
     io::write_obj(result.output, args.output);
   else
@@ -146,6 +155,14 @@ int run_convert(ConvertArgs& args) {
                              100.0 * d["max_fraction_of_bbox_diagonal"].get<double>(),
                              100.0 * d["fraction_beyond_threshold"].get<double>(),
                              v["simulation_ready"].get<bool>() ? "simulation ready" : "NOT READY");
+    if (p.contains("uv") && p["uv"].contains("fidelity")) {
+      const nlohmann::json& t = p["uv"]["fidelity"]["transferred"];
+      std::cout << fmt::format("  {:<28} UVs ({}): p99 {:.2f} texels, max {:.2f}, {:.2f}% broken faces, {:.2f}% with "
+                               "density in [0.5, 2], {} flipped\n",
+                               "", p["uv"]["mode"].get<std::string>(), t["texels"]["p99"].get<double>(),
+                               t["texels"]["max"].get<double>(), t["broken_faces_percent"].get<double>(),
+                               t["density_ratio"]["inside_percent"].get<double>(), t["flipped_faces"].get<std::size_t>());
+    }
   }
   return kExitOk;
 }
@@ -192,8 +209,14 @@ int main(int argc, char** argv) {
   convert->add_option("--csg", c.csg, "CSG between parts before anything else: a+b (union), a-b, a*b; repeatable");
   convert->add_option("--clearance", o.clearance, "Gap kept between parts (default: one voxel)")->check(CLI::NonNegativeNumber);
   convert->add_option("--max-memory", c.max_memory_gib, "Memory limit in GiB (default: half the RAM)")->check(CLI::PositiveNumber);
-  convert->add_option("--uv-transfer", c.uv_transfer, "UV transfer mode (stage 2; this build: none)")
+  convert->add_option("--uv-transfer", c.uv_transfer,
+                      "UV transfer: cut (along the seams, default), island (island labelling), nearest (proximity "
+                      "baseline) or none")
       ->check(CLI::IsMember({"cut", "island", "nearest", "none"}));
+  convert->add_option("--texture-size", o.texture_size, "Texels per UV unit for the UV error figures (default: the "
+                      "material's texture, else 1024)")->check(CLI::PositiveNumber);
+  convert->add_option("--snap-ratio", o.snap_ratio, "Cut: move an edge's end onto a seam instead of splitting closer "
+                      "than this fraction of the edge")->check(CLI::Range(0.0, 0.5));
   convert->add_option("--report", c.report, "Write every figure as JSON");
   convert->add_flag("--no-tetgen", c.no_tetgen, "Skip the TetGen check");
   convert->add_flag("-q,--quiet", c.quiet, "No progress bar");

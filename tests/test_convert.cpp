@@ -41,6 +41,13 @@ nlohmann::json convert_model(const std::string& path, simready::pipeline::Conver
   return result.report;
 }
 
+/// Stage 1 alone (the UV cut remeshes again along the seams; test_uv.cpp measures that result).
+simready::pipeline::ConvertOptions stage1_only() {
+  simready::pipeline::ConvertOptions o;
+  o.uv_transfer = "none";
+  return o;
+}
+
 }  // namespace
 
 TEST(Convert, ExampleCapsulesBecomeTwoDisjointClosedParts) {
@@ -112,7 +119,8 @@ TEST(ConvertCli, BadOptionsExitWith2AndWriteNothing) {
   EXPECT_TRUE(fs::is_empty(dir)) << "nothing may be left in the output folder";
 }
 
-// Real models, default settings (resolution 256): every part must come out simulation ready.
+// Real models, default settings (resolution 256, UV cut): every part must come out simulation
+// ready, after the UV stage's cut and remesh along the seams too.
 class ConvertRealModel : public ::testing::TestWithParam<const char*> {};
 
 TEST_P(ConvertRealModel, EveryPartIsSimulationReady) {
@@ -139,7 +147,7 @@ class ConvertCleanModel : public ::testing::TestWithParam<const char*> {};
 
 TEST_P(ConvertCleanModel, TrianglesAreWellShaped) {
   SIMREADY_REQUIRE_MODEL(path, GetParam());
-  const nlohmann::json j = convert_model(path);
+  const nlohmann::json j = convert_model(path, stage1_only());
   for (const auto& p : j["parts"]) {
     EXPECT_GE(p["quality"]["fraction_angles_at_least_25_degrees"].get<double>(), 0.99);
     EXPECT_EQ(p["quality"]["angles_below_10_degrees"], 0);
@@ -162,7 +170,7 @@ TEST(ConvertCleanModel, SpotAndBobStayWithinATenthOfAnEdgeOfTheSource) {
   for (const char* name : {"classic_uv/spot_triangulated.obj", "classic_uv/bob_tri.obj"}) {
     SIMREADY_REQUIRE_MODEL(path, name);
     SCOPED_TRACE(path);
-    const nlohmann::json j = convert_model(path);
+    const nlohmann::json j = convert_model(path, stage1_only());
     const auto& d = j["parts"][0]["distance_to_source"]["result_to_source"];
     EXPECT_LE(d["rsd_max"].get<double>(), 0.10);
     EXPECT_LT(d["fraction_beyond_threshold"].get<double>(), 0.001);  // no surface lost or invented

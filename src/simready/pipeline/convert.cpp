@@ -1,6 +1,7 @@
 #include "simready/pipeline/convert.hpp"
 
 #include "simready/error.hpp"
+#include "simready/io/textures.hpp"
 #include "simready/mesh/intersections.hpp"
 #include "simready/mesh/orientation.hpp"
 #include "simready/mesh/topology.hpp"
@@ -13,12 +14,15 @@
 #include "simready/remesh/sizing.hpp"
 #include "simready/sdf/level_set.hpp"
 #include "simready/tet/tetgen_check.hpp"
+#include "simready/uv/transfer.hpp"
+#include "simready/metrics/uv_fidelity.hpp"
 
 #include <fmt/format.h>
 #include <sys/resource.h>
 #include <unistd.h>
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <map>
@@ -36,6 +40,7 @@ double seconds_since(Clock::time_point t0) { return std::chrono::duration<double
 struct Part {
   std::string name;
   Index source_part = kNone;
+  std::vector<Index> source_parts;  ///< every source part this part holds (unions absorb others)
   Index material = kNone;  ///< dominant (by area) material of the source part
   sdf::TriangleSoup source;  ///< welded source triangles of the part
   BoundingBox bbox;
@@ -49,6 +54,10 @@ struct Part {
   std::unique_ptr<TriangleBVH> iso_tree, source_tree;
   std::unique_ptr<TriangleBVH> contact_tree;  ///< isosurfaces of the parts next to this one
   std::vector<double> sizing;                 ///< adaptive: target length per isosurface point
+  double remesh_scale = 1, contact_scale = 1;  ///< of the last remesh, which the UV cut repeats
+  bool remeshed = false;                       ///< false: the isosurface was kept as it is
+  std::optional<uv::UVSurface> uv;             ///< stage 2's result (its positions are result's)
+  std::optional<metrics::UVFidelity> uv_fidelity;
   nlohmann::json report = nlohmann::json::object();
   std::vector<std::string> warnings, failures;
 };
@@ -175,9 +184,10 @@ double default_edge_length(const Part& part) {
   return std::clamp(part.source_edge_length, part.voxel_size, 8.0 * part.voxel_size);
 }
 
-/// Remeshes the part's isosurface. \p scale multiplies the edge length everywhere, \p
-/// contact_scale the edge length next to other parts.
-sdf::TriangleSoup remesh_part(Part& part, const ConvertOptions& options, double scale, double contact_scale) {
+/// The remeshing options of a part: its sizing field and projection. \p scale multiplies the edge
+/// length everywhere, \p contact_scale the edge length next to other parts. The functions refer to
+/// \p part and \p options, which must outlive them.
+RemeshOptions remesh_options(Part& part, const ConvertOptions& options, double scale, double contact_scale) {
   const double uniform = scale * (options.edge_length > 0 ? options.edge_length : default_edge_length(part));
   // Sizing field: adaptive on request; by default the uniform length, refined only where the
   // surface curves too much for it (chord error above 5% of the length, so the paper's RSD stays
@@ -192,8 +202,10 @@ sdf::TriangleSoup remesh_part(Part& part, const ConvertOptions& options, double 
     part.sizing = curvature_sizing(part.isosurface.points, part.isosurface.triangles, tol, std::min(min_len, max_len),
                                    max_len, options.gradation);
   }
-  const TriangleBVH& iso = *part.iso_tree;
-  const TriangleBVH& source = *part.source_tree;
+  const TriangleBVH* iso = part.iso_tree.get();
+  const TriangleBVH* source = part.source_tree.get();
+  const Part* pp = &part;
+  const ConvertOptions* op = &options;
   const double clearance = options.clearance >= 0 ? options.clearance : part.voxel_size;
   // Projection: onto the source where it is the surface the isosurface approximates, else onto
   // the isosurface. Trusted: within 2 voxels (marching cubes rounds sharp and thin features by up
@@ -201,10 +213,11 @@ sdf::TriangleSoup remesh_part(Part& part, const ConvertOptions& options, double 
   // so the far side of a thin sheet faces the other way), and not into the clearance of a
   // neighbouring part (next to a cut, the part's own source runs inside its neighbour).
   const double trust = 2.0 * part.voxel_size;
-  auto project = [&](const Vec3& x) -> Vec3 {
-    const TriangleBVH::Hit on_iso = iso.closest_point(x);
-    if (!options.project_onto_source) return on_iso.point;
-    const TriangleBVH::Hit on_source = source.closest_point(on_iso.point, trust);
+  auto project = [=](const Vec3& x) -> Vec3 {
+    const Part& part = *pp;
+    const TriangleBVH::Hit on_iso = iso->closest_point(x);
+    if (!op->project_onto_source) return on_iso.point;
+    const TriangleBVH::Hit on_source = source->closest_point(on_iso.point, trust);
     if (on_source.triangle == kNone) return on_iso.point;
     const Vec3 n_iso = triangle_normal(part.isosurface.points, part.isosurface.triangles[on_iso.triangle]);
     const Vec3 n_src = triangle_normal(part.source.points, part.source.triangles[on_source.triangle]);
@@ -214,20 +227,21 @@ sdf::TriangleSoup remesh_part(Part& part, const ConvertOptions& options, double 
     return on_source.point;
   };
   const double contact_length = contact_scale * std::max(2.0 * part.voxel_size, 0.0);
-  auto target_length = [&](const Vec3& x) -> double {
+  auto target_length = [=](const Vec3& x) -> double {
+    const Part& part = *pp;
     double length = uniform;
     if (!part.sizing.empty()) {
-      const TriangleBVH::Hit h = iso.closest_point(x);
+      const TriangleBVH::Hit h = iso->closest_point(x);
       const Triangle& t = part.isosurface.triangles[h.triangle];
       length = scale * (h.barycentric[0] * part.sizing[t[0]] + h.barycentric[1] * part.sizing[t[1]] +
                         h.barycentric[2] * part.sizing[t[2]]);
     }
     if (part.contact_tree && contact_length < length) {
       // Fine next to a neighbour, growing with the gradation away from it.
-      const double reach = (length - contact_length) / options.gradation + clearance;
+      const double reach = (length - contact_length) / op->gradation + clearance;
       const TriangleBVH::Hit h = part.contact_tree->closest_point(x, reach);
       if (h.triangle != kNone)
-        length = std::min(length, contact_length + options.gradation * std::max(0.0, std::sqrt(h.squared_distance) - clearance));
+        length = std::min(length, contact_length + op->gradation * std::max(0.0, std::sqrt(h.squared_distance) - clearance));
     }
     return length;
   };
@@ -235,6 +249,15 @@ sdf::TriangleSoup remesh_part(Part& part, const ConvertOptions& options, double 
   ro.iterations = options.remesh_iterations;
   ro.target_edge_length = target_length;
   ro.project = project;
+  return ro;
+}
+
+/// Remeshes the part's isosurface (see remesh_options for the scales).
+sdf::TriangleSoup remesh_part(Part& part, const ConvertOptions& options, double scale, double contact_scale) {
+  const RemeshOptions ro = remesh_options(part, options, scale, contact_scale);
+  const double uniform = scale * (options.edge_length > 0 ? options.edge_length : default_edge_length(part));
+  const bool curvature_limited = options.adaptive || options.edge_length <= 0;
+  const double contact_length = contact_scale * 2.0 * part.voxel_size;
   const TriangleSurface input{part.isosurface.points, part.isosurface.triangles, {}};
   RemeshStats stats;
   TriangleSurface out;
@@ -243,8 +266,12 @@ sdf::TriangleSoup remesh_part(Part& part, const ConvertOptions& options, double 
   } catch (const std::invalid_argument& e) {
     // The isosurface itself is not a manifold here: keep it, verification names the part.
     part.warnings.push_back(std::string("not remeshed: ") + e.what());
+    part.remeshed = false;
     return part.isosurface;
   }
+  part.remeshed = true;
+  part.remesh_scale = scale;
+  part.contact_scale = contact_scale;
   part.report["remesh"] = {{"target_edge_length", uniform},
                            {"contact_edge_length", part.contact_tree ? nlohmann::json(contact_length) : nlohmann::json(nullptr)},
                            {"adaptive", options.adaptive},
@@ -278,6 +305,129 @@ bool verify_part(Part& part, bool run_tetgen, double* tetgen_seconds) {
   return part.failures.empty();
 }
 
+
+/// Texels per UV unit for a part: --texture-size when given, else the size of the diffuse texture
+/// of the part's material when it can be read, else 1024.
+std::array<double, 2> texture_size(const Part& part, const ConvertOptions& options, const Mesh& source,
+                                   const std::map<std::string, std::string>& textures) {
+  if (options.texture_size > 0) return {options.texture_size, options.texture_size};
+  if (part.material != kNone && part.material < source.material_names.size()) {
+    const auto it = textures.find(source.material_names[part.material]);
+    if (it != textures.end())
+      if (const auto size = image_size(it->second)) return {double((*size)[0]), double((*size)[1])};
+  }
+  return {1024, 1024};
+}
+
+/// Stage 2 for one part: UVs onto part.result by the chosen mode. The cut mode changes the
+/// surface (cut, then remeshed with the cuts hard) and verifies it again; when that result is
+/// not simulation ready it falls back to the unremeshed cut, then to island labelling on the
+/// stage 1 surface, with a warning.
+void transfer_part_uvs(Part& part, uv::TransferMode mode, const Mesh& tri, const ConvertOptions& options,
+                       std::array<double, 2> texels, double* tetgen_seconds) {
+  const auto t0 = Clock::now();
+  uv::SourceAtlas atlas(tri, part.source_parts);
+  nlohmann::json& j = part.report["uv"];
+  j = {{"mode", uv::to_string(mode)},
+       {"source_islands", atlas.num_islands()},
+       {"source_sheets", atlas.num_charts()},
+       {"source_seam_edges", atlas.seam_edges()},
+       {"source_slit_edges", atlas.slit_edges()},
+       {"slit_extension_edges", atlas.extension_edges()},
+       {"unseparated_slit_edges", atlas.unseparated_slit_edges()},
+       {"source_junctions", atlas.num_junctions()}};
+  if (atlas.num_charts() == 0) {
+    j["skipped"] = "the source part has no UVs";
+    return;
+  }
+  const double voxel = part.voxel_size;
+  atlas.restrict_hosts(part.result.points, part.result.triangles, 2.0 * voxel);
+  j["host_triangles"] = atlas.num_hosts();
+  j["source_triangles"] = atlas.size();
+  uv::TransferOptions to;
+  to.snap_ratio = options.snap_ratio;
+  to.created_distance = 2.0 * voxel;
+  to.min_edge_length = 0.02 * voxel;
+  // Slits the sheets could not separate: a triangle whose corners disagree with one host's map by
+  // more than 8 texels straddles one.
+  to.slit_jump = atlas.unseparated_slit_edges() > 0 ? 8.0 / std::max(texels[0], texels[1]) : 0.0;
+  const sdf::TriangleSoup before = part.result;
+  // A source whose charts are as small as the target's triangles (sofa_teeth: every triangle its
+  // own chart) has no continuity for a cut to keep: cutting would rebuild the source's own
+  // triangulation. Island labelling keeps every output triangle inside one chart.
+  if (mode == uv::TransferMode::cut && atlas.num_charts() * 4 > before.triangles.size()) {
+    part.warnings.push_back(fmt::format("UV cut: the source has {} charts for {} output triangles (charts smaller than "
+                                        "the triangles): used island labelling instead",
+                                        atlas.num_charts(), before.triangles.size()));
+    j["fallback"] = "island (charts smaller than the triangles)";
+    mode = uv::TransferMode::island;
+  }
+  uv::UVSurface s;
+  switch (mode) {
+    case uv::TransferMode::none: return;
+    case uv::TransferMode::nearest: s = uv::transfer_nearest(atlas, before.points, before.triangles, to); break;
+    case uv::TransferMode::island: s = uv::transfer_island(atlas, before.points, before.triangles, to); break;
+    case uv::TransferMode::cut: {
+      uv::UVSurface cut = uv::cut_along_seams(atlas, before.points, before.triangles, to);
+      j["cut"] = {{"split_edges", cut.split_edges},
+                  {"snapped_vertices", cut.snapped_vertices},
+                  {"inserted_junctions", cut.inserted_junctions},
+                  {"seam_edges", cut.seam_edges.size()},
+                  {"triangles", cut.triangles.size()}};
+      bool done = false;
+      if (part.remeshed) {
+        // Remesh with the seams hard, at the part's own sizing, projecting onto the cut surface.
+        RemeshOptions ro = remesh_options(part, options, part.remesh_scale, part.contact_scale);
+        const ReferenceSurface reference(cut.points, cut.triangles);
+        ro.project = [&](const Vec3& x) { return reference.closest_point(x); };
+        ro.hard_edge_tolerance = 0.1 * voxel;
+        try {
+          TriangleSurface remeshed = remesh({cut.points, cut.triangles, cut.seam_edges}, ro);
+          // A second cut on the remeshed surface: the vertices the remesh added take their
+          // own charts, and the few triangles that now straddle a seam are split again.
+          s = uv::cut_along_seams(atlas, remeshed.points, remeshed.triangles, to);
+          j["cut"]["second_pass"] = {{"split_edges", s.split_edges},
+                                     {"snapped_vertices", s.snapped_vertices},
+                                     {"inserted_junctions", s.inserted_junctions}};
+          part.result = {s.points, s.triangles};
+          done = verify_part(part, options.run_tetgen, tetgen_seconds);
+          if (!done)
+            part.warnings.push_back("UV cut: the surface remeshed along the seams was not simulation ready (" +
+                                    part.failures.front() + "); kept the cut without remeshing");
+        } catch (const std::invalid_argument& e) {
+          part.warnings.push_back(std::string("UV cut: not remeshed along the seams: ") + e.what());
+        }
+      }
+      j["cut"]["remeshed"] = done;
+      if (!done) {
+        s = std::move(cut);
+        part.result = {s.points, s.triangles};
+        done = verify_part(part, options.run_tetgen, tetgen_seconds);
+      }
+      if (!done) {
+        part.warnings.push_back("UV cut: the cut surface was not simulation ready (" + part.failures.front() +
+                                "); fell back to island labelling on the stage 1 surface");
+        j["fallback"] = "island";
+        s = uv::transfer_island(atlas, before.points, before.triangles, to);
+        part.result = before;
+        verify_part(part, options.run_tetgen, tetgen_seconds);
+      }
+      break;
+    }
+  }
+  j["same_host_triangles"] = s.same_host_triangles;
+  j["seconds"] = seconds_since(t0);
+  const auto t1 = Clock::now();
+  metrics::UVFidelityOptions fo;
+  fo.texture_width = texels[0];
+  fo.texture_height = texels[1];
+  fo.match_tolerance = 0.25 * voxel;
+  part.uv_fidelity = metrics::measure_uv_fidelity(atlas, s, fo);
+  j["fidelity"] = metrics::to_json(*part.uv_fidelity);
+  j["fidelity_seconds"] = seconds_since(t1);
+  part.uv = std::move(s);
+}
+
 }  // namespace
 
 CsgStep parse_csg_step(const std::string& text) {
@@ -308,6 +458,7 @@ ConvertResult convert(const Mesh& source, const ConvertOptions& options) {
     auto part = std::make_unique<Part>();
     part->name = source.part_names[p];
     part->source_part = p;
+    part->source_parts = {p};
     part->source = part_soup(tri, p);
     if (part->source.triangles.empty()) continue;
     const OrientationRepair oriented = orient_consistently(part->source.points, part->source.triangles);
@@ -403,6 +554,7 @@ ConvertResult convert(const Mesh& source, const ConvertOptions& options) {
     switch (step.kind) {
       case CsgStep::Kind::union_:
         sdf::csg_union(a.level_set, b.level_set);
+        a.source_parts.insert(a.source_parts.end(), b.source_parts.begin(), b.source_parts.end());
         a.bbox.extend(b.bbox.min);
         a.bbox.extend(b.bbox.max);
         b.absorbed = true;
@@ -416,6 +568,7 @@ ConvertResult convert(const Mesh& source, const ConvertOptions& options) {
     for (std::size_t i = 1; i < parts.size(); ++i) {
       if (parts[i]->absorbed) continue;
       sdf::csg_union(first.level_set, parts[i]->level_set);
+      first.source_parts.insert(first.source_parts.end(), parts[i]->source_parts.begin(), parts[i]->source_parts.end());
       first.bbox.extend(parts[i]->bbox.min);
       first.bbox.extend(parts[i]->bbox.max);
       parts[i]->absorbed = true;
@@ -548,6 +701,7 @@ ConvertResult convert(const Mesh& source, const ConvertOptions& options) {
       part.warnings.push_back("kept the unremeshed isosurface: remeshing did not give a simulation-ready surface (" +
                               part.failures.front() + ")");
       part.result = part.isosurface;
+      part.remeshed = false;
       part.report["remesh"]["fallback"] = "isosurface";
       const auto t_verify = Clock::now();
       verify_part(part, options.run_tetgen, &tetgen_seconds);
@@ -590,6 +744,34 @@ ConvertResult convert(const Mesh& source, const ConvertOptions& options) {
     between = cross_part_pairs(cross_pairs, touching);
   }
   verify_seconds += seconds_since(t0);
+
+  // --- stage 2: UVs ------------------------------------------------------------------------------
+  const uv::TransferMode uv_mode = uv::parse_transfer_mode(options.uv_transfer);
+  double uv_tetgen_seconds = 0;  // TetGen on the cut surfaces, inside the UV stage's time
+  if (uv_mode != uv::TransferMode::none) {
+    t0 = Clock::now();
+    const auto textures = diffuse_textures(source);
+    std::vector<sdf::TriangleSoup> stage1(kept.size());
+    for (std::size_t i = 0; i < kept.size(); ++i) {
+      progress("uv", kept[i]->name, double(i) / kept.size());
+      stage1[i] = kept[i]->result;
+      transfer_part_uvs(*kept[i], uv_mode, tri, options, texture_size(*kept[i], options, source, textures), &uv_tetgen_seconds);
+    }
+    // The cut moved surfaces: parts that now meet another go back to their stage 1 surface with
+    // island labelling (same positions as before, which were disjoint).
+    if (uv_mode == uv::TransferMode::cut && kept.size() > 1) {
+      between = cross_part_pairs(cross_pairs, touching);
+      for (std::size_t i = 0; i < kept.size() && between > 0; ++i) {
+        if (cross_pairs[i] == 0 || !kept[i]->uv) continue;
+        kept[i]->warnings.push_back("UV cut: the cut surface met another part; fell back to island labelling");
+        kept[i]->result = stage1[i];
+        transfer_part_uvs(*kept[i], uv::TransferMode::island, tri, options,
+                          texture_size(*kept[i], options, source, textures), &uv_tetgen_seconds);
+      }
+      if (between > 0) between = cross_part_pairs(cross_pairs, touching);
+    }
+    timings["uv_transfer"] = seconds_since(t0);
+  }
   for (const auto& [pp, n] : touching)
     result.failures.push_back(fmt::format("parts '{}' and '{}' intersect ({} triangle pairs)", kept[pp.first]->name,
                                           kept[pp.second]->name, n));
@@ -634,13 +816,32 @@ ConvertResult convert(const Mesh& source, const ConvertOptions& options) {
   out.material_names = source.material_names;
   out.material_libraries = source.material_libraries;
   out.source_dir = source.source_dir;
+  std::map<Index, std::vector<Index>> uv_of_point;
   for (Part* p : kept) {
     const Index part_index = out.part_index(p->name);
     const Index offset = static_cast<Index>(out.points.size());
     out.points.insert(out.points.end(), p->result.points.begin(), p->result.points.end());
-    for (const Triangle& t : p->result.triangles) {
+    for (std::size_t f = 0; f < p->result.triangles.size(); ++f) {
+      const Triangle& t = p->result.triangles[f];
       const Index pts[3] = {t[0] + offset, t[1] + offset, t[2] + offset};
-      out.add_face(pts, nullptr, 3, part_index, p->material);
+      if (p->uv && p->uv->has_uv(f)) {
+        // One `vt` per distinct UV of a point: a point on a seam gets one per side.
+        Index uvi[3];
+        for (int k = 0; k < 3; ++k) {
+          const Vec2& u = p->uv->uvs[f][k];
+          auto& list = uv_of_point[pts[k]];
+          auto it = std::find_if(list.begin(), list.end(), [&](Index i) { return out.uvs[i] == u; });
+          if (it == list.end()) {
+            list.push_back(static_cast<Index>(out.uvs.size()));
+            out.uvs.push_back(u);
+            it = list.end() - 1;
+          }
+          uvi[k] = *it;
+        }
+        out.add_face(pts, uvi, 3, part_index, p->material);
+      } else {
+        out.add_face(pts, nullptr, 3, part_index, p->material);
+      }
     }
   }
 
@@ -656,7 +857,9 @@ ConvertResult convert(const Mesh& source, const ConvertOptions& options) {
                        {"project_onto_source", options.project_onto_source},
                        {"merge", options.merge == MergeMode::all ? "all" : "none"},
                        {"clearance", options.clearance},
-                       {"uv_transfer", options.uv_transfer}};
+                       {"uv_transfer", options.uv_transfer},
+                       {"texture_size", options.texture_size},
+                       {"snap_ratio", options.snap_ratio}};
   report["parts"] = nlohmann::json::array();
   for (Part* p : kept) {
     nlohmann::json j = p->report;
@@ -670,6 +873,9 @@ ConvertResult convert(const Mesh& source, const ConvertOptions& options) {
     triangles += p->result.triangles.size();
     self_total += p->report["verification"]["self_intersecting_pairs"].get<std::size_t>();
   }
+  std::vector<metrics::UVFidelity> fidelities;
+  for (Part* p : kept)
+    if (p->uv_fidelity) fidelities.push_back(*p->uv_fidelity);
   report["total"] = {{"parts", kept.size()},
                      {"triangles", triangles},
                      {"disjoint_subtractions", subtractions},
@@ -677,6 +883,7 @@ ConvertResult convert(const Mesh& source, const ConvertOptions& options) {
                      {"intersecting_pairs_between_parts", between},
                      {"distance_to_source", metrics::to_json(total_distance)},
                      {"simulation_ready", result.failures.empty()}};
+  if (!fidelities.empty()) report["total"]["uv_fidelity"] = metrics::to_json(metrics::merge(fidelities));
   timings["total"] = seconds_since(t_start);
   report["timings"] = timings;
   rusage usage{};

@@ -49,12 +49,14 @@ struct ConvertOptions {
   double clearance = -1;       ///< gap kept between parts; < 0: one voxel of the part cut back
   std::size_t max_memory_bytes = 0;  ///< 0: half the physical memory
   bool run_tetgen = true;
-  std::string uv_transfer = "none";
+  std::string uv_transfer = "cut";  ///< cut, island, nearest or none (stage 2)
+  double texture_size = 0;           ///< texels per UV unit for the fidelity figures; 0: the texture's, else 1024
+  double snap_ratio = 0.2;           ///< cut: snap instead of split closer than this fraction of an edge
   ProgressFn progress;
 };
 
 struct ConvertResult {
-  Mesh output;                 ///< every output part as its own group, without UVs until stage 2
+  Mesh output;                 ///< every output part as its own group, with the transferred UVs
   nlohmann::json report;       ///< the --report figures
   std::vector<std::string> warnings;
   std::vector<std::string> failures;  ///< parts that could not be made simulation ready (exit 1)

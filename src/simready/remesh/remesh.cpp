@@ -420,6 +420,38 @@ class Remesher {
     return n;
   }
 
+  /// Collapses of hard edge e along its polyline (see RemeshOptions::hard_edge_tolerance): the
+  /// removed end has exactly two hard edges, e and one to a third vertex c, lies within the
+  /// tolerance of the chord from the kept end to c, and no other edge of e's triangles is hard
+  /// (the collapse would merge it away).
+  int hard_collapse_candidates(Index e, Candidate out[2]) const {
+    if (!(opt_.hard_edge_tolerance > 0)) return 0;
+    int n = 0;
+    for (Index h : {2 * e, 2 * e + 1}) {
+      const Index a = m_.from_vertex(h), b = m_.to_vertex(h);
+      Index other = kNone;
+      int hard = 0;
+      m_.for_each_outgoing(a, [&](Index x) {
+        if (!m_.is_hard(HalfedgeMesh::edge(x))) return;
+        ++hard;
+        if (m_.to_vertex(x) != b) other = m_.to_vertex(x);
+      });
+      if (hard != 2 || other == kNone) continue;
+      bool side_hard = false;
+      for (Index x : {h, h ^ 1u})
+        if (m_.face(x) != kNone)
+          side_hard = side_hard || m_.is_hard(HalfedgeMesh::edge(m_.next(x))) || m_.is_hard(HalfedgeMesh::edge(m_.prev(x)));
+      if (side_hard) continue;
+      const Vec3 &pa = m_.point(a), &pb = m_.point(b), &pc = m_.point(other);
+      const Vec3 chord = pc - pb;
+      const double len2 = chord.squaredNorm();
+      const double t = len2 > 0 ? std::clamp((pa - pb).dot(chord) / len2, 0.0, 1.0) : 0.0;
+      if ((pa - (pb + t * chord)).norm() > opt_.hard_edge_tolerance) continue;
+      out[n++] = {h, pb, size_[b]};
+    }
+    return n;
+  }
+
   void apply_collapse(const Candidate& c) {
     const Index v1 = m_.to_vertex(c.h);
     m_.point(v1) = c.q;
@@ -433,11 +465,11 @@ class Remesher {
     const Index ne = m_.num_edges();
     Candidate cand[3];
     for (Index e = 0; e < ne; ++e) {
-      if (m_.is_removed_edge(e) || m_.is_hard(e)) continue;
+      if (m_.is_removed_edge(e) || (m_.is_hard(e) && !(opt_.hard_edge_tolerance > 0))) continue;
       const Index a = m_.from_vertex(2 * e), b = m_.to_vertex(2 * e);
       const double lo = 0.8 * edge_size(a, b);
       if ((m_.point(a) - m_.point(b)).squaredNorm() >= lo * lo) continue;
-      const int n = collapse_candidates(e, cand);
+      const int n = m_.is_hard(e) ? hard_collapse_candidates(e, cand) : collapse_candidates(e, cand);
       for (int i = 0; i < n; ++i) {
         if (!m_.is_collapse_ok(cand[i].h)) continue;
         if (!collapse_geometry_ok(cand[i].h, cand[i].q, cand[i].q_size, 4.0 / 3.0, nullptr)) continue;
@@ -665,8 +697,7 @@ class Remesher {
         }
       }
       const Index e = HalfedgeMesh::edge(best_h);
-      if (m_.is_hard(e)) continue;
-      const int n = collapse_candidates(e, cand);
+      const int n = m_.is_hard(e) ? hard_collapse_candidates(e, cand) : collapse_candidates(e, cand);
       int chosen = -1;
       double chosen_angle = own;
       for (int i = 0; i < n; ++i) {
@@ -783,8 +814,7 @@ class Remesher {
     Candidate cand[3];
     for (int i = 2; i >= 0; --i) {
       const Index e = HalfedgeMesh::edge(hs[i]);
-      if (m_.is_hard(e)) continue;
-      const int n = collapse_candidates(e, cand);
+      const int n = m_.is_hard(e) ? hard_collapse_candidates(e, cand) : collapse_candidates(e, cand);
       int chosen = -1;
       RepairScore chosen_score;
       for (int k = 0; k < n; ++k) {

@@ -60,6 +60,12 @@ struct RemeshOptions {
   double min_angle_cleanup_degrees = 15.0;
   /// Tangential relaxation (area-weighted centroid, moved in the tangent plane).
   bool relax = true;
+  /// > 0: a short hard edge may be collapsed along its polyline, removing an inner vertex of the
+  /// polyline (exactly two hard edges, not a corner) that lies within this distance of the chord
+  /// that replaces its two edges. Hard polylines then lose the tiny pieces that would otherwise
+  /// pin slivers (cuts along UV seams), staying within this distance of the input polyline's
+  /// vertices. 0: hard edges are never collapsed.
+  double hard_edge_tolerance = 0;
 };
 
 /// A triangle surface with constrained edges, given by point index pairs (any order).
@@ -80,9 +86,11 @@ struct RemeshStats {
 /// Remeshes \p input towards the edge length field of \p options.
 ///
 /// Hard edges (those of input.hard_edges and every boundary edge of an open input) may be split at
-/// their midpoint, the halves staying hard, but are never collapsed or flipped; vertices on hard
-/// edges never move (neither relaxed nor projected), so the hard polylines and open boundaries of
-/// the output are those of the input, only refined. Corners (hard-edge valence != 2) are kept.
+/// their midpoint, the halves staying hard, but are never flipped, and never collapsed unless
+/// options.hard_edge_tolerance allows it along the polyline; vertices on hard edges never move
+/// (neither relaxed nor projected), so the hard polylines and open boundaries of the output are
+/// those of the input, only refined (or, with a tolerance, simplified within it). Corners
+/// (hard-edge valence != 2) are kept.
 ///
 /// \pre input is an oriented 2-manifold triangle mesh (possibly with boundary)
 /// \return the remeshed surface; its hard_edges are the (split) hard edges, boundary edges included.

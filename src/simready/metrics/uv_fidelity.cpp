@@ -1,0 +1,231 @@
+#include "simready/metrics/uv_fidelity.hpp"
+
+#include "simready/mesh/triangle_bvh.hpp"
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <random>
+
+namespace simready::metrics {
+namespace {
+
+double uv_area2(const std::array<Vec2, 3>& u) {
+  return (u[1].x() - u[0].x()) * (u[2].y() - u[0].y()) - (u[1].y() - u[0].y()) * (u[2].x() - u[0].x());
+}
+
+struct FaceResult {
+  std::vector<float> errors;
+  float max_error = 0;
+  bool over_no_uv_source = false;  ///< the face's centroid lies on the source's no-UV region
+  int density = -1;                ///< -1 undefined, 0 inside, 1 outside
+  bool flipped = false;
+  std::size_t samples_without_source_uv = 0;
+};
+
+double percentile(std::vector<float>& sorted, double q) {
+  if (sorted.empty()) return 0.0;
+  const double pos = q * (sorted.size() - 1);
+  const std::size_t i = static_cast<std::size_t>(pos);
+  const double f = pos - i;
+  return i + 1 < sorted.size() ? sorted[i] * (1 - f) + sorted[i + 1] * f : sorted[i];
+}
+
+void finish(UVErrorSummary& s, double broken_texels) {
+  std::sort(s.worst.begin(), s.worst.end(), [](const auto& a, const auto& b) { return a.texels > b.texels; });
+  if (s.worst.size() > 10) s.worst.resize(10);
+  s.samples = s.sample_errors.size();
+  s.faces = s.face_max_errors.size();
+  std::vector<float> e = s.sample_errors;
+  std::sort(e.begin(), e.end());
+  double sum = 0;
+  for (float x : e) sum += x;
+  s.mean = e.empty() ? 0.0 : sum / e.size();
+  s.p50 = percentile(e, 0.50);
+  s.p95 = percentile(e, 0.95);
+  s.p99 = percentile(e, 0.99);
+  s.max = e.empty() ? 0.0 : e.back();
+  s.broken_faces = static_cast<std::size_t>(
+      std::count_if(s.face_max_errors.begin(), s.face_max_errors.end(), [&](float x) { return x > broken_texels; }));
+}
+
+nlohmann::json summary_json(const UVErrorSummary& s) {
+  return {{"faces", s.faces},
+          {"samples", s.samples},
+          {"texels", {{"mean", s.mean}, {"p50", s.p50}, {"p95", s.p95}, {"p99", s.p99}, {"max", s.max}}},
+          {"broken_faces", s.broken_faces},
+          {"broken_faces_percent", s.broken_percent()},
+          {"density_ratio", {{"faces", s.density_faces},
+                             {"outside", s.density_outside},
+                             {"inside_percent", s.density_inside_percent()}}},
+          {"flipped_faces", s.flipped_faces},
+          {"worst_faces", [&] {
+             nlohmann::json w = nlohmann::json::array();
+             for (const auto& x : s.worst)
+               w.push_back({{"face", x.face}, {"centroid", {x.centroid.x(), x.centroid.y(), x.centroid.z()}}, {"texels", x.texels}});
+             return w;
+           }()}};
+}
+
+}  // namespace
+
+UVFidelity measure_uv_fidelity(const uv::SourceAtlas& atlas, const uv::UVSurface& s, const UVFidelityOptions& o) {
+  const std::size_t nt = s.triangles.size();
+  // Random samples per face: area-proportional with the fraction carried on, so the total is exact.
+  std::vector<double> area(nt);
+  double total = 0;
+  for (std::size_t t = 0; t < nt; ++t) {
+    const Triangle& f = s.triangles[t];
+    area[t] = 0.5 * (s.points[f[1]] - s.points[f[0]]).cross(s.points[f[2]] - s.points[f[0]]).norm();
+    total += area[t];
+  }
+  std::vector<int> random_count(nt, 0);
+  double carry = 0;
+  for (std::size_t t = 0; t < nt; ++t) {
+    const double want = total > 0 ? o.random_samples_per_face * nt * area[t] / total + carry : 0.0;
+    random_count[t] = static_cast<int>(std::floor(want));
+    carry = want - random_count[t];
+  }
+  const Vec2 scale(o.texture_width, o.texture_height);
+  std::vector<FaceResult> results(nt);
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, nt, 64), [&](const tbb::blocked_range<std::size_t>& range) {
+    std::vector<Index> near;
+    for (std::size_t t = range.begin(); t != range.end(); ++t) {
+      if (!s.has_uv(t)) continue;
+      FaceResult& r = results[t];
+      const Triangle& f = s.triangles[t];
+      const Vec3 &a = s.points[f[0]], &b = s.points[f[1]], &c = s.points[f[2]];
+      const Vec3 n = (b - a).cross(c - a).normalized();
+      const auto& u = s.uvs[t];
+      std::vector<Vec3> bary = {{1 / 3.0, 1 / 3.0, 1 / 3.0}, {2 / 3.0, 1 / 6.0, 1 / 6.0}, {1 / 6.0, 2 / 3.0, 1 / 6.0},
+                                {1 / 6.0, 1 / 6.0, 2 / 3.0}};
+      std::mt19937_64 rng(o.seed * 0x9E3779B97F4A7C15ull + t);
+      std::uniform_real_distribution<double> uniform(0.0, 1.0);
+      for (int i = 0; i < random_count[t]; ++i) {
+        double x = uniform(rng), y = uniform(rng);
+        if (x + y > 1) {
+          x = 1 - x;
+          y = 1 - y;
+        }
+        bary.emplace_back(1 - x - y, x, y);
+      }
+      for (const Vec3& w : bary) {
+        const Vec3 p = w[0] * a + w[1] * b + w[2] * c;
+        const Vec2 uv_out = w[0] * u[0] + w[1] * u[1] + w[2] * u[2];
+        const uv::Host h = atlas.locate(p, n);
+        near.clear();
+        atlas.hosts_within(p, h.distance + o.match_tolerance, near);
+        // Source faces facing the other way (the far side of a thin sheet) match only when no
+        // face that faces the same way does: a sliver's normal says little.
+        double best = std::numeric_limits<double>::infinity(), best_any = best;
+        for (Index g : near) {
+          if (!atlas.has_uv(g)) continue;
+          const Triangle& gt = atlas.triangles()[g];
+          uv::Host on;
+          on.triangle = g;
+          closest_point_on_triangle(p, atlas.points()[gt[0]], atlas.points()[gt[1]], atlas.points()[gt[2]], &on.barycentric);
+          const double e = (uv_out - atlas.uv_at(on)).cwiseProduct(scale).norm();
+          best_any = std::min(best_any, e);
+          if (atlas.normal(g).dot(n) >= -0.5) best = std::min(best, e);
+        }
+        if (!std::isfinite(best)) best = best_any;
+        if (!std::isfinite(best) && atlas.has_uv(h.triangle)) best = (uv_out - atlas.uv_at(h)).cwiseProduct(scale).norm();
+        if (!std::isfinite(best)) {
+          ++r.samples_without_source_uv;
+          continue;
+        }
+        r.errors.push_back(static_cast<float>(best));
+        r.max_error = std::max(r.max_error, static_cast<float>(best));
+      }
+      // Density and orientation against the host of the centroid.
+      const uv::Host hc = atlas.locate((a + b + c) / 3.0, n);
+      if (!atlas.has_uv(hc.triangle)) {
+        r.over_no_uv_source = true;
+        continue;
+      }
+      const Triangle& ht = atlas.triangles()[hc.triangle];
+      const double host_area = (atlas.points()[ht[1]] - atlas.points()[ht[0]]).cross(atlas.points()[ht[2]] - atlas.points()[ht[0]]).norm();
+      const double host_uv = atlas.uv_area2(hc.triangle), out_uv = uv_area2(u), out_area = 2 * area[t];
+      const double tiny = 1e-12;
+      if (host_area > 0 && out_area > 0 && std::abs(host_uv) > tiny * host_area && std::abs(out_uv) > tiny * out_area) {
+        const double ratio = (std::abs(out_uv) / out_area) / (std::abs(host_uv) / host_area);
+        r.density = (ratio < 1 / o.density_limit || ratio > o.density_limit) ? 1 : 0;
+        r.flipped = (out_uv > 0) != (host_uv > 0);
+      }
+    }
+  });
+  UVFidelity out;
+  out.texture_width = o.texture_width;
+  out.texture_height = o.texture_height;
+  out.match_tolerance = o.match_tolerance;
+  for (std::size_t t = 0; t < nt; ++t) {
+    const FaceResult& r = results[t];
+    if (!s.has_uv(t)) {
+      ++out.faces_without_uv;
+      const uv::Host hc = atlas.locate((s.points[s.triangles[t][0]] + s.points[s.triangles[t][1]] + s.points[s.triangles[t][2]]) / 3.0);
+      if (atlas.has_uv(hc.triangle)) ++out.faces_missing_uv;
+      continue;
+    }
+    out.samples_without_source_uv += r.samples_without_source_uv;
+    if (r.errors.empty()) continue;  // entirely over the source's no-UV region
+    UVErrorSummary& into = s.created[t] ? out.created : out.transferred;
+    into.sample_errors.insert(into.sample_errors.end(), r.errors.begin(), r.errors.end());
+    into.face_max_errors.push_back(r.max_error);
+    if (r.max_error > o.broken_texels) {
+      const Triangle& f = s.triangles[t];
+      into.worst.push_back({static_cast<Index>(t), (s.points[f[0]] + s.points[f[1]] + s.points[f[2]]) / 3.0, r.max_error});
+    }
+    if (r.density >= 0) {
+      ++into.density_faces;
+      into.density_outside += r.density == 1;
+      into.flipped_faces += r.flipped;
+    }
+  }
+  finish(out.transferred, o.broken_texels);
+  finish(out.created, o.broken_texels);
+  return out;
+}
+
+UVFidelity merge(const std::vector<UVFidelity>& parts) {
+  UVFidelity out;
+  double broken = 4;
+  for (const UVFidelity& p : parts) {
+    out.faces_without_uv += p.faces_without_uv;
+    out.faces_missing_uv += p.faces_missing_uv;
+    out.samples_without_source_uv += p.samples_without_source_uv;
+    out.texture_width = std::max(out.texture_width, p.texture_width);
+    out.texture_height = std::max(out.texture_height, p.texture_height);
+    out.match_tolerance = std::max(out.match_tolerance, p.match_tolerance);
+    for (auto [from, into] : {std::pair{&p.transferred, &out.transferred}, std::pair{&p.created, &out.created}}) {
+      into->sample_errors.insert(into->sample_errors.end(), from->sample_errors.begin(), from->sample_errors.end());
+      into->face_max_errors.insert(into->face_max_errors.end(), from->face_max_errors.begin(), from->face_max_errors.end());
+      into->density_faces += from->density_faces;
+      into->density_outside += from->density_outside;
+      into->flipped_faces += from->flipped_faces;
+      into->broken_faces += from->broken_faces;
+      into->worst.insert(into->worst.end(), from->worst.begin(), from->worst.end());
+    }
+  }
+  // Broken faces were judged per part (same threshold); keep the sums, recompute the rest.
+  for (UVErrorSummary* s : {&out.transferred, &out.created}) {
+    const std::size_t b = s->broken_faces;
+    finish(*s, broken);
+    s->broken_faces = b;
+  }
+  return out;
+}
+
+nlohmann::json to_json(const UVFidelity& f) {
+  return {{"texture_size", {f.texture_width, f.texture_height}},
+          {"match_tolerance", f.match_tolerance},
+          {"transferred", summary_json(f.transferred)},
+          {"created_surface", summary_json(f.created)},
+          {"faces_without_uv", f.faces_without_uv},
+          {"faces_missing_uv", f.faces_missing_uv},
+          {"samples_over_source_without_uv", f.samples_without_source_uv}};
+}
+
+}  // namespace simready::metrics

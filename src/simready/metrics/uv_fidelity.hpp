@@ -1,0 +1,73 @@
+// UV fidelity of a transfer: how far, in texels, the output's UVs are from the source's at the
+// same surface point, how much the UV density changes, and whether UV triangles flip.
+//
+// Samples: four fixed interior points per output face (the centroid and the points halfway from
+// it to the corners) plus area-uniform random points (fixed seed), on average the same number
+// again. At each sample the output UV (linear in the output face) is compared with the UV of the
+// source at the closest point; every source face within a small tolerance of the closest
+// distance is tried and the best match counts, so a sample on a seam matches either side.
+#pragma once
+
+#include "simready/uv/transfer.hpp"
+
+#include <nlohmann/json.hpp>
+
+#include <vector>
+
+namespace simready::metrics {
+
+struct UVFidelityOptions {
+  double texture_width = 1024, texture_height = 1024;  ///< texels per UV unit along u and v
+  /// Source faces within closest distance + this also match a sample. Required (> 0).
+  double match_tolerance = 0;
+  /// Faces with more than this error at any sample are "broken".
+  double broken_texels = 4;
+  /// Density ratios outside [1 / density_limit, density_limit] count as distorted.
+  double density_limit = 2;
+  double random_samples_per_face = 4;  ///< on average, distributed by area
+  std::uint64_t seed = 1;
+};
+
+/// Figures over one set of faces (the transferred ones, or those on created surface).
+struct UVErrorSummary {
+  std::size_t faces = 0, samples = 0;
+  double mean = 0, p50 = 0, p95 = 0, p99 = 0, max = 0;  ///< texels
+  std::size_t broken_faces = 0;
+  std::size_t density_faces = 0;     ///< faces whose density ratio is defined (non-degenerate host and face)
+  std::size_t density_outside = 0;   ///< of those, outside [1/limit, limit]
+  std::size_t flipped_faces = 0;     ///< UV orientation opposite to the host's
+  /// Raw values kept for merging parts into a total: error per sample, worst error per face.
+  std::vector<float> sample_errors, face_max_errors;
+  /// The worst faces (at most 10, worst first): face index in the surface measured, its centroid
+  /// and its worst error in texels, so a user can find them.
+  struct Worst {
+    Index face;
+    Vec3 centroid;
+    float texels;
+  };
+  std::vector<Worst> worst;
+  double broken_percent() const { return faces ? 100.0 * broken_faces / faces : 0.0; }
+  double density_inside_percent() const {
+    return density_faces ? 100.0 * (density_faces - density_outside) / density_faces : 100.0;
+  }
+};
+
+struct UVFidelity {
+  UVErrorSummary transferred;  ///< faces on surface the source has
+  UVErrorSummary created;      ///< faces on surface stage 1 created (no source UVs to preserve)
+  std::size_t faces_without_uv = 0;         ///< output faces without UVs
+  std::size_t faces_missing_uv = 0;         ///< of those, faces whose source surface has UVs
+  std::size_t samples_without_source_uv = 0;  ///< samples over the source's no-UV region
+  double texture_width = 0, texture_height = 0, match_tolerance = 0;
+};
+
+/// \pre surface.uvs, .created have one entry per triangle
+UVFidelity measure_uv_fidelity(const uv::SourceAtlas& atlas, const uv::UVSurface& surface, const UVFidelityOptions& options);
+
+/// Combines parts (sums counts, recomputes percentiles from the raw values).
+UVFidelity merge(const std::vector<UVFidelity>& parts);
+
+/// The report block (without the raw values).
+nlohmann::json to_json(const UVFidelity& f);
+
+}  // namespace simready::metrics

@@ -1,0 +1,380 @@
+#include "simready/uv/source_atlas.hpp"
+
+#include "simready/mesh/orientation.hpp"
+#include "simready/mesh/triangle_bvh.hpp"
+#include "simready/mesh/uv_charts.hpp"
+#include "simready/mesh/weld.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numeric>
+#include <queue>
+#include <stdexcept>
+
+namespace simready::uv {
+namespace {
+
+/// Normals closer than 120 degrees "face the same way": the two sides of a thin sheet are near
+/// 180 degrees apart, while a small or sliver triangle at a crease can be 90 degrees off its host.
+constexpr double kFacing = -0.5;
+
+/// Position of the corner of \p original that names point p (for carrying UVs through a flip).
+int corner_of(const Triangle& original, Index p, int fallback) {
+  for (int k = 0; k < 3; ++k)
+    if (original[k] == p) return k;
+  return fallback;
+}
+
+}  // namespace
+
+SourceAtlas::SourceAtlas(const Mesh& tri, const std::vector<Index>& parts) {
+  std::vector<char> wanted(tri.part_names.size(), parts.empty() ? 1 : 0);
+  for (Index p : parts)
+    if (p < wanted.size()) wanted[p] = 1;
+  // A throw-away mesh of the wanted faces, welded exactly: the chart labelling needs the
+  // adjacency that split vertices hide.
+  Mesh m;
+  m.points = tri.points;
+  m.uvs = tri.uvs;
+  m.part_names = {"p"};
+  for (std::size_t f = 0; f < tri.num_faces(); ++f) {
+    if (tri.face_size(f) != 3) throw std::invalid_argument("source atlas: mesh is not triangulated");
+    if (!wanted[tri.face_part[f]]) continue;
+    const Index b = tri.face_begin(f);
+    m.add_face(&tri.corner_point[b], tri.face_has_uv(f) ? &tri.corner_uv[b] : nullptr, 3, 0, kNone);
+    material_.push_back(tri.face_material[f]);
+  }
+  weld_points(m);
+  std::size_t charts = 0;
+  chart_ = uv_island_labels(m, &charts, &seam_edges_);
+  islands_ = charts;
+  points_ = m.points;
+  const std::size_t n = m.num_faces();
+  triangles_.resize(n);
+  uvs_.resize(n);
+  for (std::size_t f = 0; f < n; ++f)
+    for (int k = 0; k < 3; ++k) {
+      triangles_[f][k] = m.corner_point[3 * f + k];
+      const Index u = m.corner_uv[3 * f + k];
+      uvs_[f][k] = u == kNone ? Vec2(std::nan(""), std::nan("")) : m.uvs[u];
+    }
+  // Outward orientation: the target is outward, and normal agreement and UV flips are judged
+  // against it. A flipped triangle keeps each corner's UV with its point.
+  const std::vector<Triangle> original = triangles_;
+  orient_consistently(points_, triangles_);
+  for (std::size_t f = 0; f < n; ++f) {
+    if (triangles_[f] == original[f]) continue;
+    const std::array<Vec2, 3> before = uvs_[f];
+    for (int k = 0; k < 3; ++k) uvs_[f][k] = before[corner_of(original[f], triangles_[f][k], k)];
+  }
+  // Slits: seams with the same chart on both sides (they end inside the chart).
+  struct EdgeFace {
+    Index lo, hi, face;
+    int k;
+  };
+  std::vector<EdgeFace> edges;
+  edges.reserve(3 * n);
+  for (Index f = 0; f < n; ++f)
+    for (int k = 0; k < 3; ++k) {
+      const Index a = triangles_[f][k], b = triangles_[f][(k + 1) % 3];
+      if (a != b) edges.push_back({std::min(a, b), std::max(a, b), f, k});
+    }
+  std::sort(edges.begin(), edges.end(),
+            [](const EdgeFace& x, const EdgeFace& y) { return x.lo != y.lo ? x.lo < y.lo : x.hi < y.hi; });
+  auto uv_of = [&](Index f, Index p) {
+    for (int k = 0; k < 3; ++k)
+      if (triangles_[f][k] == p) return uvs_[f][k];
+    return uvs_[f][0];
+  };
+  // Every edge: a barrier (boundary, non-manifold, between charts or UV regions, a seam between
+  // charts), a slit, or an interior edge of a chart that paths may follow.
+  const std::size_t np = points_.size();
+  std::vector<char> on_barrier(np, 0);
+  std::vector<std::vector<std::pair<Index, double>>> interior(np);
+  std::vector<std::pair<Index, Index>> slits;
+  std::vector<std::array<Index, 4>> edge_faces;  // lo, hi, f, g of two-face edges
+  for (std::size_t i = 0; i < edges.size();) {
+    std::size_t j = i + 1;
+    while (j < edges.size() && edges[j].lo == edges[i].lo && edges[j].hi == edges[i].hi) ++j;
+    const Index lo = edges[i].lo, hi = edges[i].hi;
+    bool barrier = true;
+    if (j - i == 2) {
+      const Index f = edges[i].face, g = edges[i + 1].face;
+      edge_faces.push_back({lo, hi, f, g});
+      const bool seam = chart_[f] != kNone && chart_[g] != kNone &&
+                        (uv_of(f, lo) != uv_of(g, lo) || uv_of(f, hi) != uv_of(g, hi));
+      if (chart_[f] != kNone && chart_[f] == chart_[g]) {
+        barrier = false;
+        if (seam) {
+          ++slit_edges_;
+          slits.emplace_back(lo, hi);
+        } else {
+          const double len = (points_[lo] - points_[hi]).norm();
+          interior[lo].emplace_back(hi, len);
+          interior[hi].emplace_back(lo, len);
+        }
+      }
+    }
+    if (barrier) on_barrier[lo] = on_barrier[hi] = 1;
+    i = j;
+  }
+  // Sheets: a slit (a seam that ends inside its chart) does not separate its chart, so the cut
+  // would not see it. Each slit end inside the chart is extended along the shortest path of chart
+  // edges to the chart's border (or to another slit or extension); the charts cut along slits and
+  // extensions are the sheets, and every seam lies between two sheets. An extension runs where
+  // the UVs are continuous, so cutting the target there changes no UV.
+  std::vector<std::pair<Index, Index>> extensions;
+  if (!slits.empty()) {
+    std::vector<Index> parent(np);
+    std::iota(parent.begin(), parent.end(), Index{0});
+    auto find = [&](Index v) {
+      while (parent[v] != v) v = parent[v] = parent[parent[v]];
+      return v;
+    };
+    std::vector<int> slit_degree(np, 0);
+    for (const auto& [a, b] : slits) {
+      ++slit_degree[a];
+      ++slit_degree[b];
+      parent[find(a)] = find(b);
+    }
+    std::vector<char> reached(np, 0), done(np, 0);  // on a slit or an extension; slit end joined
+    for (const auto& [a, b] : slits) reached[a] = reached[b] = 1;
+    std::vector<double> dist(np, std::numeric_limits<double>::infinity());
+    std::vector<Index> from(np, kNone), touched;
+    for (Index tip = 0; tip < np; ++tip) {
+      if (slit_degree[tip] != 1 || on_barrier[tip] || done[tip]) continue;
+      const Index own = find(tip);
+      using Item = std::pair<double, Index>;
+      std::priority_queue<Item, std::vector<Item>, std::greater<Item>> queue;
+      dist[tip] = 0;
+      touched.push_back(tip);
+      queue.push({0.0, tip});
+      Index goal = kNone;
+      while (!queue.empty()) {
+        const auto [d, v] = queue.top();
+        queue.pop();
+        if (d > dist[v]) continue;
+        // Goals: the chart's border, another slit or extension, or another end of its own
+        // slit (a slit inside a chart with no border, closed into a loop by the path).
+        const bool own_end = slit_degree[v] == 1 && find(v) == own;
+        if (v != tip && (on_barrier[v] || (reached[v] && find(v) != own) || (reached[v] && slit_degree[v] == 0) || own_end)) {
+          goal = v;
+          break;
+        }
+        for (const auto& [w, len] : interior[v]) {
+          if (w != tip && slit_degree[w] > 1 && find(w) == own) continue;  // not along its own slit
+          if (d + len < dist[w]) {
+            if (!std::isfinite(dist[w])) touched.push_back(w);
+            dist[w] = d + len;
+            from[w] = v;
+            queue.push({dist[w], w});
+          }
+        }
+      }
+      if (goal != kNone && slit_degree[goal] == 1) done[goal] = 1;  // that end is joined already
+      for (Index v = goal; v != kNone && v != tip; v = from[v]) {
+        extensions.emplace_back(std::min(v, from[v]), std::max(v, from[v]));
+        reached[v] = reached[from[v]] = 1;
+        parent[find(v)] = find(tip);
+      }
+      for (Index v : touched) {
+        dist[v] = std::numeric_limits<double>::infinity();
+        from[v] = kNone;
+      }
+      touched.clear();
+    }
+    // Relabel: charts split along slits and extensions.
+    std::sort(slits.begin(), slits.end());
+    std::sort(extensions.begin(), extensions.end());
+    std::vector<Index> face_parent(n);
+    std::iota(face_parent.begin(), face_parent.end(), Index{0});
+    auto find_face = [&](Index f) {
+      while (face_parent[f] != f) f = face_parent[f] = face_parent[face_parent[f]];
+      return f;
+    };
+    for (const auto& [lo, hi, f, g] : edge_faces) {
+      if (chart_[f] == kNone || chart_[f] != chart_[g]) continue;
+      const std::pair<Index, Index> e(lo, hi);
+      if (std::binary_search(slits.begin(), slits.end(), e) || std::binary_search(extensions.begin(), extensions.end(), e)) continue;
+      face_parent[find_face(f)] = find_face(g);
+    }
+    std::vector<Index> sheet_of_root(n, kNone);
+    Index next = 0;
+    for (Index f = 0; f < n; ++f) {
+      if (chart_[f] == kNone) continue;
+      const Index r = find_face(f);
+      if (sheet_of_root[r] == kNone) sheet_of_root[r] = next++;
+      chart_[f] = sheet_of_root[r];
+    }
+    charts = next;
+    // Slits whose sides still share a sheet (an extension could not separate them).
+    for (const auto& [lo, hi, f, g] : edge_faces)
+      if (chart_[f] != kNone && chart_[f] == chart_[g] && std::binary_search(slits.begin(), slits.end(), std::make_pair(lo, hi)))
+        ++unseparated_slit_edges_;
+  }
+  extension_edges_ = extensions.size();
+  normal_.resize(n);
+  chart_triangles_.assign(charts, {});
+  double edge_sum = 0;
+  for (Index f = 0; f < n; ++f) {
+    const Triangle& t = triangles_[f];
+    const Vec3 c = (points_[t[1]] - points_[t[0]]).cross(points_[t[2]] - points_[t[0]]);
+    const double len = c.norm();
+    normal_[f] = len > 0 ? Vec3(c / len) : Vec3::Zero();
+    if (chart_[f] != kNone) chart_triangles_[chart_[f]].push_back(f);
+    edge_sum += (points_[t[1]] - points_[t[0]]).norm() + (points_[t[2]] - points_[t[1]]).norm() +
+                (points_[t[0]] - points_[t[2]]).norm();
+  }
+  typical_edge_ = n ? edge_sum / (3.0 * n) : 0.0;
+  host_.assign(n, 1);
+  num_hosts_ = n;
+  build_tree();
+  // Junctions: points whose triangles belong to three or more charts.
+  std::vector<std::vector<Index>> around(points_.size());
+  for (Index f = 0; f < n; ++f)
+    for (Index p : triangles_[f]) {
+      auto& c = around[p];
+      if (std::find(c.begin(), c.end(), chart_[f]) == c.end()) c.push_back(chart_[f]);
+    }
+  std::vector<Vec3> jp;
+  std::vector<Triangle> jt;
+  for (Index p = 0; p < points_.size(); ++p)
+    if (around[p].size() >= 3) {
+      std::sort(around[p].begin(), around[p].end());
+      junctions_.push_back({points_[p], std::move(around[p])});
+      const Index k = static_cast<Index>(jp.size());
+      jp.push_back(points_[p]);
+      jt.push_back({k, k, k});
+    }
+  if (!jt.empty()) junction_tree_ = std::make_unique<TriangleBVH>(std::move(jp), std::move(jt));
+}
+
+const SourceAtlas::Junction* SourceAtlas::nearest_junction(const Vec3& query, double max_distance) const {
+  if (!junction_tree_) return nullptr;
+  const TriangleBVH::Hit h = junction_tree_->closest_point(query, max_distance);
+  return h.triangle == kNone ? nullptr : &junctions_[h.triangle];
+}
+
+SourceAtlas::~SourceAtlas() = default;
+SourceAtlas::SourceAtlas(SourceAtlas&&) noexcept = default;
+SourceAtlas& SourceAtlas::operator=(SourceAtlas&&) noexcept = default;
+
+void SourceAtlas::build_tree() {
+  tree_.reset();
+  tree_triangle_.clear();
+  std::vector<Triangle> tris;
+  for (Index f = 0; f < triangles_.size(); ++f)
+    if (host_[f]) {
+      tris.push_back(triangles_[f]);
+      tree_triangle_.push_back(f);
+    }
+  if (tris.empty()) throw std::invalid_argument("source atlas: no triangles");
+  tree_ = std::make_unique<TriangleBVH>(points_, std::move(tris));
+}
+
+void SourceAtlas::restrict_hosts(const std::vector<Vec3>& surface_points, const std::vector<Triangle>& surface_triangles,
+                                 double tolerance) {
+  if (surface_triangles.empty()) return;
+  const TriangleBVH surface(surface_points, surface_triangles);
+  std::vector<char> host(triangles_.size(), 0);
+  std::size_t count = 0;
+  static const double w[4][3] = {{1 / 3.0, 1 / 3.0, 1 / 3.0}, {0.8, 0.1, 0.1}, {0.1, 0.8, 0.1}, {0.1, 0.1, 0.8}};
+  for (Index f = 0; f < triangles_.size(); ++f) {
+    if (normal_[f].isZero()) continue;  // degenerate: hosts nothing a neighbour cannot
+    const Triangle& t = triangles_[f];
+    for (const auto& b : w) {
+      const Vec3 x = b[0] * points_[t[0]] + b[1] * points_[t[1]] + b[2] * points_[t[2]];
+      const TriangleBVH::Hit h = surface.closest_point(x, tolerance);
+      if (h.triangle == kNone) continue;
+      const Triangle& s = surface_triangles[h.triangle];
+      const Vec3 ns = (surface_points[s[1]] - surface_points[s[0]]).cross(surface_points[s[2]] - surface_points[s[0]]);
+      if (ns.dot(normal_[f]) > 0) {
+        host[f] = 1;
+        ++count;
+        break;
+      }
+    }
+  }
+  if (count == 0) return;
+  host_ = std::move(host);
+  num_hosts_ = count;
+  build_tree();
+}
+
+Host SourceAtlas::closest_of(const Vec3& query, const std::vector<Index>& candidates, Index chart) const {
+  Host best;
+  best.distance = std::numeric_limits<double>::infinity();
+  for (Index f : candidates) {
+    if (chart != kNone && chart_[f] != chart) continue;
+    const Triangle& t = triangles_[f];
+    Vec3 bary;
+    const Vec3 p = closest_point_on_triangle(query, points_[t[0]], points_[t[1]], points_[t[2]], &bary);
+    const double d = (p - query).norm();
+    if (d < best.distance) best = {f, bary, p, d};
+  }
+  return best;
+}
+
+Host SourceAtlas::locate(const Vec3& query, const Vec3& normal, Index chart) const {
+  const TriangleBVH::Hit hit = tree_->closest_point(query);
+  Host base{tree_triangle_[hit.triangle], hit.barycentric, hit.point, std::sqrt(hit.squared_distance)};
+  const bool oriented = !normal.isZero();
+  const bool facing = !oriented || normal_[base.triangle].dot(normal) >= kFacing;
+  if ((chart == kNone || chart_[base.triangle] == chart) && facing) return base;
+
+  // Search the neighbourhood, wider and wider, for a host of the chart that faces the same way
+  // (or, failing that, any host of the chart).
+  std::vector<Index> near, mapped;
+  Host any_facing;
+  for (int round = 0; round < 6; ++round) {
+    const double radius = base.distance + typical_edge_ * std::ldexp(0.5, round);
+    near.clear();
+    tree_->triangles_within(query, radius, near);
+    mapped.clear();
+    for (Index k : near) {
+      const Index f = tree_triangle_[k];
+      if ((chart == kNone || chart_[f] == chart) && (!oriented || normal_[f].dot(normal) >= kFacing)) mapped.push_back(f);
+    }
+    if (!mapped.empty()) return closest_of(query, mapped, chart);
+    if (chart == kNone) return base;  // nothing faces the same way nearby: the closest it is
+  }
+  // A chart with no host nearby (its eligible triangles are far, or it has none): all of it.
+  if (chart < chart_triangles_.size()) {
+    Host h = closest_of(query, chart_triangles_[chart], chart);
+    if (h.found()) return h;
+  }
+  return base;
+}
+
+void SourceAtlas::hosts_within(const Vec3& query, double radius, std::vector<Index>& out) const {
+  const std::size_t first = out.size();
+  tree_->triangles_within(query, radius, out);
+  for (std::size_t i = first; i < out.size(); ++i) out[i] = tree_triangle_[out[i]];
+}
+
+Vec2 SourceAtlas::uv_at(const Host& h) const {
+  const auto& u = uvs_[h.triangle];
+  return h.barycentric[0] * u[0] + h.barycentric[1] * u[1] + h.barycentric[2] * u[2];
+}
+
+Vec2 SourceAtlas::uv_extended(Index f, const Vec3& x) const {
+  const Triangle& t = triangles_[f];
+  const Vec3 a = points_[t[0]], e1 = points_[t[1]] - a, e2 = points_[t[2]] - a;
+  // Least-squares barycentrics of x in the plane of t (x's projection onto the plane).
+  const double d11 = e1.dot(e1), d12 = e1.dot(e2), d22 = e2.dot(e2);
+  const double det = d11 * d22 - d12 * d12;
+  if (!(std::abs(det) > 1e-300)) return uvs_[f][0];
+  const Vec3 r = x - a;
+  const double r1 = r.dot(e1), r2 = r.dot(e2);
+  const double s = (d22 * r1 - d12 * r2) / det, t2 = (d11 * r2 - d12 * r1) / det;
+  const auto& u = uvs_[f];
+  return u[0] + s * (u[1] - u[0]) + t2 * (u[2] - u[0]);
+}
+
+double SourceAtlas::uv_area2(Index f) const {
+  const auto& u = uvs_[f];
+  return (u[1].x() - u[0].x()) * (u[2].y() - u[0].y()) - (u[1].y() - u[0].y()) * (u[2].x() - u[0].x());
+}
+
+}  // namespace simready::uv

@@ -1,0 +1,439 @@
+#include "simready/uv/transfer.hpp"
+
+#include "simready/error.hpp"
+#include "simready/mesh/triangle_bvh.hpp"
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+
+namespace simready::uv {
+namespace {
+
+const Vec2 kNoUV(std::nan(""), std::nan(""));
+
+template <class F>
+void parallel_for(std::size_t n, F&& f) {
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 256), [&](const tbb::blocked_range<std::size_t>& r) {
+    for (std::size_t i = r.begin(); i != r.end(); ++i) f(i);
+  });
+}
+
+Vec3 face_normal(const std::vector<Vec3>& p, const Triangle& t) {
+  const Vec3 n = (p[t[1]] - p[t[0]]).cross(p[t[2]] - p[t[0]]);
+  const double len = n.norm();
+  return len > 0 ? Vec3(n / len) : Vec3::Zero();
+}
+
+Vec3 centroid(const std::vector<Vec3>& p, const Triangle& t) { return (p[t[0]] + p[t[1]] + p[t[2]]) / 3.0; }
+
+UVSurface empty_surface(std::vector<Vec3> points, std::vector<Triangle> triangles) {
+  UVSurface s;
+  s.points = std::move(points);
+  s.triangles = std::move(triangles);
+  s.uvs.assign(s.triangles.size(), {kNoUV, kNoUV, kNoUV});
+  s.chart.assign(s.triangles.size(), kNone);
+  s.created.assign(s.triangles.size(), 0);
+  return s;
+}
+
+void flag_created(const SourceAtlas& atlas, UVSurface& s, const TransferOptions& options) {
+  parallel_for(s.triangles.size(), [&](std::size_t t) {
+    const Host h = atlas.locate(centroid(s.points, s.triangles[t]), face_normal(s.points, s.triangles[t]));
+    s.created[t] = h.distance > options.created_distance ? 1 : 0;
+  });
+}
+
+/// Corner UVs of every triangle from its chart (s.chart set): each corner is projected inside
+/// the chart; the slit rule may replace a triangle's corners by one host's affine map.
+void corner_uvs_from_charts(const SourceAtlas& atlas, UVSurface& s, const TransferOptions& options) {
+  const std::size_t nv = s.points.size(), nt = s.triangles.size();
+  const std::vector<Vec3> normals = vertex_normals(s.points, s.triangles);
+  // The charts around each vertex, then one projection per (vertex, chart).
+  std::vector<std::uint32_t> start(nv + 1, 0);
+  for (std::size_t t = 0; t < nt; ++t)
+    for (Index v : s.triangles[t]) ++start[v + 1];
+  for (std::size_t v = 0; v < nv; ++v) start[v + 1] += start[v];
+  std::vector<Index> slot_chart(start[nv], kNone);
+  std::vector<std::uint32_t> fill(start.begin(), start.end() - 1);
+  std::vector<std::array<std::uint32_t, 3>> slot_of(nt);
+  for (std::size_t t = 0; t < nt; ++t)
+    for (int k = 0; k < 3; ++k) {
+      const Index v = s.triangles[t][k];
+      std::uint32_t found = fill[v];
+      for (std::uint32_t i = start[v]; i < fill[v]; ++i)
+        if (slot_chart[i] == s.chart[t]) found = i;
+      if (found == fill[v]) slot_chart[fill[v]++] = s.chart[t];
+      slot_of[t][k] = found;
+    }
+  std::vector<Vec2> slot_uv(start[nv], kNoUV);
+  parallel_for(nv, [&](std::size_t v) {
+    for (std::uint32_t i = start[v]; i < fill[v]; ++i) {
+      if (slot_chart[i] == kNone) continue;
+      slot_uv[i] = atlas.uv_at(atlas.locate(s.points[v], normals[v], slot_chart[i]));
+    }
+  });
+  std::vector<char> same_host(nt, 0);
+  parallel_for(nt, [&](std::size_t t) {
+    if (s.chart[t] == kNone) {
+      s.uvs[t] = {kNoUV, kNoUV, kNoUV};
+      return;
+    }
+    for (int k = 0; k < 3; ++k) s.uvs[t][k] = slot_uv[slot_of[t][k]];
+    if (options.slit_jump <= 0) return;
+    const Triangle& tri = s.triangles[t];
+    const Host hc = atlas.locate(centroid(s.points, tri), face_normal(s.points, tri), s.chart[t]);
+    if (!atlas.has_uv(hc.triangle)) return;
+    std::array<Vec2, 3> extended;
+    bool jump = false;
+    for (int k = 0; k < 3; ++k) {
+      extended[k] = atlas.uv_extended(hc.triangle, s.points[tri[k]]);
+      jump = jump || (extended[k] - s.uvs[t][k]).norm() > options.slit_jump;
+    }
+    if (jump) {
+      s.uvs[t] = extended;
+      same_host[t] = 1;
+    }
+  });
+  s.same_host_triangles = static_cast<std::size_t>(std::count(same_host.begin(), same_host.end(), 1));
+}
+
+/// Sorted small set of chart labels (a vertex on a seam belongs to every chart that meets there).
+using Labels = std::vector<Index>;
+
+bool intersects(const Labels& a, const Labels& b) {
+  for (Index x : a)
+    if (std::binary_search(b.begin(), b.end(), x)) return true;
+  return false;
+}
+
+Labels common(const Labels& a, const Labels& b) {
+  Labels out;
+  std::set_intersection(a.begin(), a.end(), b.begin(), b.end(), std::back_inserter(out));
+  return out;
+}
+
+Labels make_labels(Index a, Index b) {
+  if (a == b) return {a};
+  return a < b ? Labels{a, b} : Labels{b, a};
+}
+
+}  // namespace
+
+TransferMode parse_transfer_mode(const std::string& text) {
+  if (text == "none") return TransferMode::none;
+  if (text == "nearest") return TransferMode::nearest;
+  if (text == "island") return TransferMode::island;
+  if (text == "cut") return TransferMode::cut;
+  throw InputError("--uv-transfer", "unknown mode '" + text + "' (expected cut, island, nearest or none)");
+}
+
+const char* to_string(TransferMode mode) {
+  switch (mode) {
+    case TransferMode::none: return "none";
+    case TransferMode::nearest: return "nearest";
+    case TransferMode::island: return "island";
+    case TransferMode::cut: return "cut";
+  }
+  return "?";
+}
+
+std::vector<Vec3> vertex_normals(const std::vector<Vec3>& points, const std::vector<Triangle>& triangles) {
+  std::vector<Vec3> n(points.size(), Vec3::Zero());
+  for (const Triangle& t : triangles) {
+    const Vec3 a = (points[t[1]] - points[t[0]]).cross(points[t[2]] - points[t[0]]);
+    for (Index v : t) n[v] += a;
+  }
+  for (Vec3& x : n) {
+    const double len = x.norm();
+    x = len > 0 ? Vec3(x / len) : Vec3::Zero();
+  }
+  return n;
+}
+
+UVSurface transfer_nearest(const SourceAtlas& atlas, const std::vector<Vec3>& points,
+                           const std::vector<Triangle>& triangles, const TransferOptions& options) {
+  UVSurface s = empty_surface(points, triangles);
+  const std::vector<Vec3> normals = vertex_normals(points, triangles);
+  std::vector<Host> host(points.size());
+  parallel_for(points.size(), [&](std::size_t v) { host[v] = atlas.locate(points[v], normals[v]); });
+  for (std::size_t t = 0; t < triangles.size(); ++t) {
+    bool all = true;
+    for (Index v : triangles[t]) all = all && atlas.has_uv(host[v].triangle);
+    if (!all) continue;
+    for (int k = 0; k < 3; ++k) s.uvs[t][k] = atlas.uv_at(host[triangles[t][k]]);
+    s.chart[t] = atlas.chart(host[triangles[t][0]].triangle);
+  }
+  flag_created(atlas, s, options);
+  return s;
+}
+
+UVSurface transfer_island(const SourceAtlas& atlas, const std::vector<Vec3>& points,
+                          const std::vector<Triangle>& triangles, const TransferOptions& options) {
+  UVSurface s = empty_surface(points, triangles);
+  // Seven points per triangle vote for its chart: the centroid and the three points halfway to
+  // the corners count twice, the edge midpoints once, approximating the area of each chart's share.
+  static const double w[7][3] = {{1 / 3.0, 1 / 3.0, 1 / 3.0}, {2 / 3.0, 1 / 6.0, 1 / 6.0}, {1 / 6.0, 2 / 3.0, 1 / 6.0},
+                                 {1 / 6.0, 1 / 6.0, 2 / 3.0}, {0.5, 0.5, 0}, {0, 0.5, 0.5}, {0.5, 0, 0.5}};
+  static const int weight[7] = {2, 2, 2, 2, 1, 1, 1};
+  parallel_for(triangles.size(), [&](std::size_t t) {
+    const Triangle& tri = triangles[t];
+    const Vec3 n = face_normal(points, tri);
+    std::array<Index, 7> chart;
+    std::array<int, 7> votes{};
+    int kinds = 0;
+    for (int i = 0; i < 7; ++i) {
+      const Vec3 x = w[i][0] * points[tri[0]] + w[i][1] * points[tri[1]] + w[i][2] * points[tri[2]];
+      const Index c = atlas.chart(atlas.locate(x, n).triangle);
+      int j = 0;
+      while (j < kinds && chart[j] != c) ++j;
+      if (j == kinds) chart[kinds++] = c;
+      votes[j] += weight[i];
+    }
+    const int best = static_cast<int>(std::max_element(votes.begin(), votes.begin() + kinds) - votes.begin());
+    s.chart[t] = chart[best];
+  });
+  corner_uvs_from_charts(atlas, s, options);
+  flag_created(atlas, s, options);
+  return s;
+}
+
+UVSurface cut_along_seams(const SourceAtlas& atlas, const std::vector<Vec3>& points_in,
+                          const std::vector<Triangle>& triangles_in, const TransferOptions& options) {
+  std::vector<Vec3> P = points_in;
+  std::vector<Triangle> T = triangles_in;
+  auto chart_at = [&](const Vec3& x, const Vec3& n) { return atlas.chart(atlas.locate(x, n).triangle); };
+  std::vector<Labels> label(P.size());
+  {
+    const std::vector<Vec3> normals = vertex_normals(P, T);
+    parallel_for(P.size(), [&](std::size_t v) { label[v] = {chart_at(P[v], normals[v])}; });
+  }
+  UVSurface s;
+  const double min_len = options.min_edge_length;
+
+  struct Edge {
+    Index a, b;   // a < b
+    Index face;   // one triangle with the edge (for its normal)
+  };
+  // What a round does to an edge: nothing, split at a point, or move one end onto the seam.
+  struct Decision {
+    enum Kind : std::uint8_t { keep, split, snap_a, snap_b } kind = keep;
+    Vec3 at = Vec3::Zero();
+    Labels labels;
+  };
+  for (int round = 0; round < options.max_rounds; ++round) {
+    std::vector<Edge> edges;
+    edges.reserve(3 * T.size());
+    for (Index f = 0; f < T.size(); ++f)
+      for (int k = 0; k < 3; ++k) {
+        const Index a = T[f][k], b = T[f][(k + 1) % 3];
+        if (a < b) edges.push_back({a, b, f});
+      }
+    std::sort(edges.begin(), edges.end(), [](const Edge& x, const Edge& y) { return x.a != y.a ? x.a < y.a : x.b < y.b; });
+    std::vector<Decision> decision(edges.size());
+    parallel_for(edges.size(), [&](std::size_t i) {
+      const Edge& e = edges[i];
+      const Vec3 &pa = P[e.a], &pb = P[e.b];
+      const double len = (pb - pa).norm();
+      if (len < min_len) return;
+      const Vec3 n = face_normal(P, T[e.face]);
+      const Labels &la = label[e.a], &lb = label[e.b];
+      Decision& d = decision[i];
+      if (intersects(la, lb)) {
+        // Two seam vertices joined by a chord: the chord itself may run through a third chart.
+        if (la.size() > 1 && lb.size() > 1) {
+          const Vec3 mid = 0.5 * (pa + pb);
+          const Index c = chart_at(mid, n);
+          if (!std::binary_search(la.begin(), la.end(), c) || !std::binary_search(lb.begin(), lb.end(), c)) {
+            d.kind = Decision::split;
+            d.at = mid;
+            d.labels = {c};
+          }
+        }
+        return;
+      }
+      // Bisection for the point where the chart leaves a's labels.
+      double lo = 0, hi = 1;
+      Index c_lo = la.front(), c_hi = chart_at(pb, n);
+      if (std::binary_search(la.begin(), la.end(), c_hi)) return;  // b itself reads as a's chart: ambiguous, leave it
+      const int steps = std::max(8, static_cast<int>(std::ceil(std::log2(std::max(2.0, len / (1e-4 * min_len + 1e-300))))));
+      for (int it = 0; it < std::min(steps, 40); ++it) {
+        const double t = 0.5 * (lo + hi);
+        const Index c = chart_at(pa + t * (pb - pa), n);
+        if (std::binary_search(la.begin(), la.end(), c)) {
+          lo = t;
+          c_lo = c;
+        } else {
+          hi = t;
+          c_hi = c;
+        }
+      }
+      const double t = 0.5 * (lo + hi);
+      d.at = pa + t * (pb - pa);
+      d.labels = make_labels(c_lo, c_hi);
+      // Near an end: move it onto the seam, or, when it is on a seam already (a junction of
+      // this seam with that one is near), let it join the chart across without moving.
+      if (t < options.snap_ratio) {
+        d.kind = Decision::snap_a;
+        if (la.size() > 1) d.at = pa;
+      } else if (t > 1 - options.snap_ratio) {
+        d.kind = Decision::snap_b;
+        if (lb.size() > 1) d.at = pb;
+      } else {
+        d.kind = Decision::split;
+      }
+    });
+    // Snaps first, at most one per vertex; edges at a snapped vertex wait for the next round
+    // (their split points were found on the edge before the move).
+    std::vector<char> moved(P.size(), 0);
+    std::size_t changes = 0;
+    for (std::size_t i = 0; i < edges.size(); ++i) {
+      Decision& d = decision[i];
+      if (d.kind != Decision::snap_a && d.kind != Decision::snap_b) continue;
+      const Index v = d.kind == Decision::snap_a ? edges[i].a : edges[i].b;
+      const Index other = d.kind == Decision::snap_a ? edges[i].b : edges[i].a;
+      if (moved[v] || moved[other]) {
+        d.kind = Decision::keep;
+        continue;
+      }
+      if (label[v].size() > 1) {  // joins the chart across, in place
+        Labels joined;
+        std::set_union(label[v].begin(), label[v].end(), d.labels.begin(), d.labels.end(), std::back_inserter(joined));
+        label[v] = std::move(joined);
+      } else {
+        P[v] = d.at;
+        label[v] = d.labels;
+      }
+      moved[v] = 1;
+      ++s.snapped_vertices;
+      ++changes;
+      d.kind = Decision::keep;
+    }
+    // Splits: new points, then every triangle re-triangulated by the pattern of its split edges.
+    auto edge_index = [&](Index a, Index b) -> std::size_t {
+      if (a > b) std::swap(a, b);
+      const auto it = std::lower_bound(edges.begin(), edges.end(), Edge{a, b, 0},
+                                       [](const Edge& x, const Edge& y) { return x.a != y.a ? x.a < y.a : x.b < y.b; });
+      return static_cast<std::size_t>(it - edges.begin());
+    };
+    std::vector<Index> split_point(edges.size(), kNone);
+    for (std::size_t i = 0; i < edges.size(); ++i) {
+      const Decision& d = decision[i];
+      if (d.kind != Decision::split || moved[edges[i].a] || moved[edges[i].b]) continue;
+      split_point[i] = static_cast<Index>(P.size());
+      P.push_back(d.at);
+      label.push_back(d.labels);
+      ++s.split_edges;
+      ++changes;
+    }
+    std::vector<Triangle> next;
+    next.reserve(T.size() + 2 * changes);
+    std::vector<Vec3> junctions;
+    for (const Triangle& t : T) {
+      std::array<Index, 3> mid;
+      int count = 0;
+      for (int k = 0; k < 3; ++k) {
+        mid[k] = split_point[edge_index(t[k], t[(k + 1) % 3])];
+        count += mid[k] != kNone;
+      }
+      if (count == 0) {
+        // All edges agree pairwise but the corners share no chart: three charts meet inside.
+        Labels c = common(common(label[t[0]], label[t[1]]), label[t[2]]);
+        const double area = 0.5 * (P[t[1]] - P[t[0]]).cross(P[t[2]] - P[t[0]]).norm();
+        if (c.empty() && !moved[t[0]] && !moved[t[1]] && !moved[t[2]] && area > min_len * min_len) {
+          // The source's junction, where it lies inside the triangle (well inside: a point near
+          // an edge would leave a sliver), carries all its charts; else the centroid, whose chart
+          // starts another round of splits towards the junction.
+          const Index m = static_cast<Index>(P.size());
+          Vec3 x = centroid(P, t);
+          Labels l = {chart_at(x, face_normal(P, t))};
+          const double reach = std::max({(P[t[1]] - P[t[0]]).norm(), (P[t[2]] - P[t[1]]).norm(), (P[t[0]] - P[t[2]]).norm()});
+          if (const SourceAtlas::Junction* j = atlas.nearest_junction(x, reach)) {
+            Vec3 w;
+            const Vec3 on = closest_point_on_triangle(j->point, P[t[0]], P[t[1]], P[t[2]], &w);
+            if (w.minCoeff() > 0.1) {
+              x = on;
+              l = j->charts;
+            }
+          }
+          P.push_back(x);
+          label.push_back(l);
+          next.push_back({t[0], t[1], m});
+          next.push_back({t[1], t[2], m});
+          next.push_back({t[2], t[0], m});
+          ++s.inserted_junctions;
+          ++changes;
+        } else {
+          next.push_back(t);
+        }
+        continue;
+      }
+      // Rotate so that the patterns below start at corner 0.
+      int r = 0;
+      if (count == 1) {
+        while (mid[r] == kNone) ++r;  // split edge r -> r+1
+      } else if (count == 2) {
+        while (mid[(r + 2) % 3] != kNone) ++r;  // unsplit edge is (r+2) -> r
+      }
+      const Index v0 = t[r], v1 = t[(r + 1) % 3], v2 = t[(r + 2) % 3];
+      const Index m01 = mid[r], m12 = mid[(r + 1) % 3], m20 = mid[(r + 2) % 3];
+      if (count == 1) {
+        next.push_back({v0, m01, v2});
+        next.push_back({m01, v1, v2});
+      } else if (count == 2) {
+        next.push_back({m01, v1, m12});
+        // The quad v0 m01 m12 v2 along its shorter diagonal.
+        if ((P[v0] - P[m12]).squaredNorm() <= (P[m01] - P[v2]).squaredNorm()) {
+          next.push_back({v0, m01, m12});
+          next.push_back({v0, m12, v2});
+        } else {
+          next.push_back({v0, m01, v2});
+          next.push_back({m01, m12, v2});
+        }
+      } else {
+        next.push_back({v0, m01, m20});
+        next.push_back({m01, v1, m12});
+        next.push_back({m20, m12, v2});
+        next.push_back({m01, m12, m20});
+      }
+    }
+    T = std::move(next);
+    if (changes == 0) break;
+  }
+
+  // Every triangle takes a chart its corners share (the centroid's when it is one of them).
+  s.points = std::move(P);
+  s.triangles = std::move(T);
+  const std::size_t nt = s.triangles.size();
+  s.uvs.assign(nt, {kNoUV, kNoUV, kNoUV});
+  s.chart.assign(nt, kNone);
+  s.created.assign(nt, 0);
+  parallel_for(nt, [&](std::size_t t) {
+    const Triangle& tri = s.triangles[t];
+    const Labels c = common(common(label[tri[0]], label[tri[1]]), label[tri[2]]);
+    const Index at_centroid = chart_at(centroid(s.points, tri), face_normal(s.points, tri));
+    s.chart[t] = c.empty() || std::binary_search(c.begin(), c.end(), at_centroid) ? at_centroid : c.front();
+  });
+  // Seam edges: between triangles of different charts.
+  std::vector<std::pair<std::pair<Index, Index>, Index>> half;
+  half.reserve(3 * nt);
+  for (Index t = 0; t < nt; ++t)
+    for (int k = 0; k < 3; ++k) {
+      const Index a = s.triangles[t][k], b = s.triangles[t][(k + 1) % 3];
+      half.push_back({{std::min(a, b), std::max(a, b)}, t});
+    }
+  std::sort(half.begin(), half.end());
+  for (std::size_t i = 0; i + 1 < half.size(); ++i)
+    if (half[i].first == half[i + 1].first && s.chart[half[i].second] != s.chart[half[i + 1].second] &&
+        (i + 2 >= half.size() || half[i + 2].first != half[i].first))
+      s.seam_edges.push_back(half[i].first);
+  corner_uvs_from_charts(atlas, s, options);
+  flag_created(atlas, s, options);
+  return s;
+}
+
+}  // namespace simready::uv

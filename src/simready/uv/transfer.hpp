@@ -1,0 +1,95 @@
+// Stage 2: UVs for the remeshed target from the source's atlas, in three modes side by side.
+//
+// - nearest: every target vertex takes the UV of its closest host (proximity transfer, what
+//   Blender's Data Transfer, Maya and Houdini do). A triangle that straddles a seam interpolates
+//   between two charts and is smeared across the atlas: the baseline.
+// - island: every target triangle gets the chart (island) of its largest part and all its
+//   corners are projected inside that chart (the paper's section 4.3). No triangle spans two
+//   charts, but the triangles that straddle a seam are stretched over it.
+// - cut: the target is cut along the source's seam curves first (the paper's section 4.4 and
+//   Algorithm 1), so no target triangle crosses a seam; the cut edges become hard edges of a
+//   remesh, and a second cut_along_seams on the remeshed surface gives the vertices the remesh
+//   added their charts (splitting the few triangles that straddle a seam again); every corner
+//   takes its UV from its triangle's chart.
+//
+// Within one chart, a seam that ends inside it (a slit) is handled by the same host primitive
+// rule: when the corners of a triangle disagree with the affine UV map of the host of its
+// centroid by more than a jump tolerance, all three corners are taken from that one host.
+//
+// The terms (intermediate mesh, host primitive, island labelling, cutting along seam curves with
+// vertex snapping) are those of the UV-preserving remeshing method this project implements; see
+// README.md, "How convert works".
+#pragma once
+
+#include "simready/uv/source_atlas.hpp"
+
+#include <array>
+#include <cmath>
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace simready::uv {
+
+enum class TransferMode { none, nearest, island, cut };
+
+/// "none", "nearest", "island" or "cut". \throw InputError (named "--uv-transfer") otherwise.
+TransferMode parse_transfer_mode(const std::string& text);
+const char* to_string(TransferMode mode);
+
+struct TransferOptions {
+  /// cut: a seam crossing closer to an edge's end than this fraction of the edge moves (snaps)
+  /// that end onto the seam instead of splitting the edge, which would leave a sliver whose
+  /// area is that fraction of its triangle's.
+  double snap_ratio = 0.2;
+  /// A target triangle whose centroid is farther than this from every host lies on surface that
+  /// stage 1 created (hole caps, contact faces): it is flagged `created`. Required (> 0).
+  double created_distance = 0;
+  /// cut: edges shorter than this are not split any further. Required (> 0).
+  double min_edge_length = 0;
+  /// island and cut: UV jump (in UV units) between a corner's own UV and the affine map of the
+  /// centroid's host above which the whole triangle is interpolated from that host (slits).
+  /// 0 turns the rule off.
+  double slit_jump = 0;
+  /// cut: refinement rounds (each splits every edge that still crosses a seam).
+  int max_rounds = 24;
+};
+
+/// A target surface with UVs.
+struct UVSurface {
+  std::vector<Vec3> points;
+  std::vector<Triangle> triangles;
+  /// UV of every corner; NaN for triangles without UVs (their host region has none).
+  std::vector<std::array<Vec2, 3>> uvs;
+  std::vector<Index> chart;   ///< per triangle, kNone without UVs
+  std::vector<char> created;  ///< per triangle: on surface without a source (see created_distance)
+  /// cut: edges whose two triangles have different charts (the embedded seam curves).
+  std::vector<std::pair<Index, Index>> seam_edges;
+  std::size_t snapped_vertices = 0;   ///< cut: vertices moved onto a seam
+  std::size_t split_edges = 0;        ///< cut: edges split where they cross a seam
+  std::size_t inserted_junctions = 0; ///< cut: triangles split at their centroid (seam junctions)
+  std::size_t same_host_triangles = 0;  ///< interpolated from one host by the slit rule
+  bool has_uv(std::size_t t) const { return !std::isnan(uvs[t][0].x()); }
+};
+
+/// nearest: per-vertex UVs from the closest host; a triangle with a corner without UV gets none.
+/// \pre the target is a triangle mesh (consistently oriented for the normal agreement)
+UVSurface transfer_nearest(const SourceAtlas& atlas, const std::vector<Vec3>& points,
+                           const std::vector<Triangle>& triangles, const TransferOptions& options);
+
+/// island: the chart of each triangle's largest part (by votes of seven points over it), then
+/// every corner projected inside that chart.
+UVSurface transfer_island(const SourceAtlas& atlas, const std::vector<Vec3>& points,
+                          const std::vector<Triangle>& triangles, const TransferOptions& options);
+
+/// cut: splits target edges where they cross a seam (or snaps an edge's end onto it),
+/// inserts junction vertices where three charts meet, until every triangle lies in one chart;
+/// returns the cut surface with charts, seam_edges and UVs. The positions stay on the input
+/// triangles (splits are on edges; snaps move a vertex along one of its edges).
+UVSurface cut_along_seams(const SourceAtlas& atlas, const std::vector<Vec3>& points,
+                          const std::vector<Triangle>& triangles, const TransferOptions& options);
+
+/// Area-weighted unit vertex normals.
+std::vector<Vec3> vertex_normals(const std::vector<Vec3>& points, const std::vector<Triangle>& triangles);
+
+}  // namespace simready::uv

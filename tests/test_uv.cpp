@@ -1,0 +1,203 @@
+// Stage 2: source charts, the three transfer modes and their UV fidelity figures.
+#include "simready/error.hpp"
+#include "simready/io/read_mesh.hpp"
+#include "simready/io/textures.hpp"
+#include "simready/mesh/triangulate.hpp"
+#include "simready/pipeline/convert.hpp"
+#include "simready/uv/source_atlas.hpp"
+#include "simready/uv/transfer.hpp"
+#include "test_support.hpp"
+
+#include <nlohmann/json.hpp>
+
+#include <fstream>
+
+namespace fs = std::filesystem;
+using namespace simready;
+using simready::test::run_cli;
+using simready::test::scratch_dir;
+
+namespace {
+
+/// A unit cube whose six faces are six UV charts (each face its own square of the atlas).
+Mesh cube_with_six_charts() {
+  Mesh m;
+  m.part_names = {"cube"};
+  for (int i = 0; i < 8; ++i) m.points.emplace_back(i & 1, (i >> 1) & 1, (i >> 2) & 1);
+  const Index quads[6][4] = {{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4}, {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
+  for (int f = 0; f < 6; ++f) {
+    Index uv[4];
+    for (int k = 0; k < 4; ++k) {
+      uv[k] = static_cast<Index>(m.uvs.size());
+      m.uvs.emplace_back(f / 6.0 + (k == 1 || k == 2 ? 0.15 : 0.0), k >= 2 ? 0.15 : 0.0);
+    }
+    m.add_face(quads[f], uv, 4, 0, kNone);
+  }
+  return triangulate(m);
+}
+
+nlohmann::json convert_uv(const std::string& path, const std::string& mode) {
+  pipeline::ConvertOptions o;
+  o.uv_transfer = mode;
+  const auto result = pipeline::convert(io::read_mesh(path), o);
+  for (const auto& f : result.failures) ADD_FAILURE() << f;
+  return result.report;
+}
+
+const nlohmann::json& transferred(const nlohmann::json& report) { return report["total"]["uv_fidelity"]["transferred"]; }
+
+}  // namespace
+
+TEST(SourceAtlas, CubeFacesAreSixChartsMeetingAtEightJunctions) {
+  const Mesh cube = cube_with_six_charts();
+  const uv::SourceAtlas atlas(cube, {});
+  EXPECT_EQ(atlas.num_islands(), 6u);
+  EXPECT_EQ(atlas.num_charts(), 6u);
+  EXPECT_EQ(atlas.seam_edges(), 12u);
+  EXPECT_EQ(atlas.slit_edges(), 0u);
+  EXPECT_EQ(atlas.num_junctions(), 8u);
+  // A point just off the middle of the face x = 1 lands on that face's chart with its UV.
+  const uv::Host h = atlas.locate(Vec3(1.01, 0.5, 0.5), Vec3(1, 0, 0));
+  ASSERT_TRUE(h.found());
+  EXPECT_NEAR(h.distance, 0.01, 1e-12);
+  const Vec2 u = atlas.uv_at(h);
+  EXPECT_NEAR(u.x(), 5 / 6.0 + 0.075, 1e-9);
+  EXPECT_NEAR(u.y(), 0.075, 1e-9);
+  // Restricted to another chart, the closest point of that chart (on the shared edge or beyond).
+  const uv::Host other = atlas.locate(Vec3(1.01, 0.5, 0.5), Vec3(1, 0, 0), atlas.chart(atlas.locate(Vec3(0.5, 0.5, -0.01)).triangle));
+  EXPECT_GT(other.distance, 0.5);
+}
+
+TEST(SourceAtlas, ModesParseAndBadModesAreInputErrors) {
+  EXPECT_EQ(uv::parse_transfer_mode("cut"), uv::TransferMode::cut);
+  EXPECT_EQ(uv::parse_transfer_mode("island"), uv::TransferMode::island);
+  EXPECT_EQ(uv::parse_transfer_mode("nearest"), uv::TransferMode::nearest);
+  EXPECT_EQ(uv::parse_transfer_mode("none"), uv::TransferMode::none);
+  EXPECT_THROW(uv::parse_transfer_mode("blender"), InputError);
+}
+
+TEST(SourceAtlas, CutSplitsEveryTriangleThatStraddlesACubeEdge) {
+  // A coarse box slightly larger than the cube, with diagonals across the cube's edges: after
+  // the cut every triangle's corners share a chart, and each corner's UV is its chart's.
+  const Mesh cube = cube_with_six_charts();
+  const uv::SourceAtlas atlas(cube, {});
+  std::vector<Vec3> points;
+  std::vector<Triangle> triangles;
+  // An octahedron around the cube's centre: every face straddles three cube faces.
+  for (const Vec3& d : {Vec3(1, 0, 0), Vec3(-1, 0, 0), Vec3(0, 1, 0), Vec3(0, -1, 0), Vec3(0, 0, 1), Vec3(0, 0, -1)})
+    points.push_back(Vec3(0.5, 0.5, 0.5) + 0.8 * d);
+  triangles = {{0, 2, 4}, {2, 1, 4}, {1, 3, 4}, {3, 0, 4}, {2, 0, 5}, {1, 2, 5}, {3, 1, 5}, {0, 3, 5}};
+  uv::TransferOptions o;
+  o.created_distance = 0.5;
+  o.min_edge_length = 1e-3;
+  const uv::UVSurface cut = uv::cut_along_seams(atlas, points, triangles, o);
+  EXPECT_GT(cut.triangles.size(), triangles.size());
+  EXPECT_GT(cut.seam_edges.size(), 0u);
+  for (std::size_t t = 0; t < cut.triangles.size(); ++t) {
+    ASSERT_TRUE(cut.has_uv(t));
+    // Each corner projected inside the triangle's chart gives the UV the corner carries.
+    for (int k = 0; k < 3; ++k) {
+      const Vec3& x = cut.points[cut.triangles[t][k]];
+      const Vec2 expected = atlas.uv_at(atlas.locate(x, Vec3::Zero(), cut.chart[t]));
+      EXPECT_NEAR((cut.uvs[t][k] - expected).norm(), 0.0, 1e-9);
+    }
+  }
+  // Nearest, on the same target, interpolates across the cube's edges.
+  const uv::UVSurface nearest = uv::transfer_nearest(atlas, points, triangles, o);
+  EXPECT_EQ(nearest.triangles.size(), triangles.size());
+}
+
+TEST(Textures, SizesOfPngAndJpegAndTheMaterialsThatUseThem) {
+  const auto png = image_size(std::string(SIMREADY_EXAMPLES_DIR) + "/capsules_checker.png");
+  ASSERT_TRUE(png.has_value());
+  EXPECT_GT((*png)[0], 0);
+  EXPECT_FALSE(image_size(std::string(SIMREADY_EXAMPLES_DIR) + "/capsules.obj").has_value());
+  SIMREADY_REQUIRE_MODEL(spider, "broken_uv/assimp_spider/spider.obj");
+  const Mesh mesh = io::read_mesh(spider);
+  const auto textures = diffuse_textures(mesh);
+  ASSERT_FALSE(textures.empty());
+  for (const auto& [material, file] : textures) {
+    SCOPED_TRACE(material + " -> " + file);
+    const auto size = image_size(file);
+    ASSERT_TRUE(size.has_value());
+    EXPECT_GT((*size)[0], 0);
+    EXPECT_GT((*size)[1], 0);
+  }
+}
+
+// The measurement is real: proximity transfer on spot smears the triangles across its seams.
+TEST(UVTransfer, NearestOnSpotShowsBrokenFacesAndCutRemovesAlmostAll) {
+  SIMREADY_REQUIRE_MODEL(path, "classic_uv/spot_triangulated.obj");
+  const nlohmann::json nearest = convert_uv(path, "nearest");
+  const nlohmann::json island = convert_uv(path, "island");
+  const nlohmann::json cut = convert_uv(path, "cut");
+  EXPECT_GT(transferred(nearest)["broken_faces_percent"].get<double>(), 2.0);
+  EXPECT_GT(transferred(nearest)["texels"]["max"].get<double>(), 100.0);
+  EXPECT_LT(transferred(island)["broken_faces_percent"].get<double>(), transferred(nearest)["broken_faces_percent"].get<double>());
+  // cut: the figures measured at this commit (see the closing note), as regression bounds.
+  const auto& c = transferred(cut);
+  EXPECT_LT(c["broken_faces_percent"].get<double>(), 0.6);
+  EXPECT_LT(c["texels"]["max"].get<double>(), 30.0);
+  EXPECT_LT(c["texels"]["p50"].get<double>(), 0.25);
+  EXPECT_GE(c["density_ratio"]["inside_percent"].get<double>(), 99.0);
+  EXPECT_TRUE(cut["total"]["simulation_ready"].get<bool>());
+  EXPECT_TRUE(cut["parts"][0]["uv"]["cut"]["remeshed"].get<bool>());
+}
+
+class UVCutModel : public ::testing::TestWithParam<std::pair<const char*, double>> {};
+
+TEST_P(UVCutModel, CutKeepsTheSeamsAndTheSurfaceSimulationReady) {
+  SIMREADY_REQUIRE_MODEL(path, GetParam().first);
+  const nlohmann::json cut = convert_uv(path, "cut");
+  EXPECT_TRUE(cut["total"]["simulation_ready"].get<bool>());
+  const auto& c = transferred(cut);
+  EXPECT_GT(c["faces"].get<std::size_t>(), 1000u);
+  EXPECT_LT(c["broken_faces_percent"].get<double>(), GetParam().second);
+  EXPECT_GE(c["density_ratio"]["inside_percent"].get<double>(), 99.0);
+}
+
+INSTANTIATE_TEST_SUITE_P(Data, UVCutModel,
+                         ::testing::Values(std::pair{"classic_uv/bob_tri.obj", 2.0},
+                                           std::pair{"anatomical_uv/sofa_tongue.obj", 0.5},
+                                           std::pair{"anatomical_uv/makehuman_body_only_EXTRACTED.obj", 1.0}),
+                         [](const auto& info) {
+                           std::string s = fs::path(info.param.first).stem().string();
+                           for (char& ch : s)
+                             if (!std::isalnum(static_cast<unsigned char>(ch))) ch = '_';
+                           return s;
+                         });
+
+TEST(UVTransfer, TongueSlitsAreSeparatedIntoSheets) {
+  // The tongue's only island is mirrored and its 70 seam edges are slits: they must be cut too.
+  SIMREADY_REQUIRE_MODEL(path, "anatomical_uv/sofa_tongue.obj");
+  const Mesh tri = triangulate(io::read_mesh(path));
+  const uv::SourceAtlas atlas(tri, {});
+  EXPECT_EQ(atlas.num_islands(), 1u);
+  EXPECT_EQ(atlas.slit_edges(), 70u);
+  EXPECT_GE(atlas.num_charts(), 2u);
+  EXPECT_EQ(atlas.unseparated_slit_edges(), 0u);
+}
+
+TEST(UVTransfer, CliWritesPerCornerUVsAndAReachableMaterialLibrary) {
+  const fs::path dir = scratch_dir();
+  const std::string example = std::string(SIMREADY_EXAMPLES_DIR) + "/capsules.obj";
+  const std::string out = (dir / "out.obj").string(), report = (dir / "r.json").string();
+  auto r = run_cli("convert '" + example + "' -o '" + out + "' --report '" + report + "' -q");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const Mesh result = io::read_mesh(out);
+  EXPECT_FALSE(result.uvs.empty());
+  std::size_t with_uv = 0;
+  for (std::size_t f = 0; f < result.num_faces(); ++f) with_uv += result.face_has_uv(f);
+  EXPECT_EQ(with_uv, result.num_faces());
+  ASSERT_FALSE(result.material_libraries.empty());
+  EXPECT_TRUE(fs::exists(dir / result.material_libraries.front())) << result.material_libraries.front();
+  std::ifstream in(report);
+  const nlohmann::json j = nlohmann::json::parse(in);
+  EXPECT_EQ(j["parts"][0]["uv"]["mode"], "cut");
+  EXPECT_TRUE(j["total"].contains("uv_fidelity"));
+  // A mode that does not exist is a usage error, and nothing is written.
+  const std::string out2 = (dir / "out2.obj").string();
+  r = run_cli("convert '" + example + "' -o '" + out2 + "' --uv-transfer blender");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_FALSE(fs::exists(out2));
+}
