@@ -68,7 +68,10 @@ TEST(Convert, ExampleCapsulesBecomeTwoDisjointClosedParts) {
   EXPECT_EQ(ins.total.self_intersecting_pairs, 0u);
   ASSERT_EQ(m.material_names.size(), 1u);
   EXPECT_EQ(m.material_names[0], "skin");
-  EXPECT_EQ(m.material_libraries, std::vector<std::string>{"capsules.mtl"});
+  // The source's library, referenced from the output's folder.
+  ASSERT_EQ(m.material_libraries.size(), 1u);
+  EXPECT_TRUE(fs::equivalent(fs::path(out).parent_path() / m.material_libraries[0],
+                             fs::path(SIMREADY_EXAMPLES_DIR) / "capsules.mtl"));
   // The hole of capsule_b is closed: one component per part, genus 0.
   EXPECT_EQ(ins.parts[1].topology.components, 1u);
   EXPECT_EQ(ins.parts[1].topology.genus, 0);
