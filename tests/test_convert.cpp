@@ -138,12 +138,7 @@ INSTANTIATE_TEST_SUITE_P(Data, ConvertRealModel,
                                            "broken_nouv/cgal_elephant-with-holes.off",
                                            "broken_nouv/openscad_issue1580-back-to-back.stl",
                                            "broken_uv/sofa_frog_body.obj", "broken_nouv/manifold_self_intersectA.obj"),
-                         [](const auto& info) {
-                           std::string s = fs::path(info.param).stem().string();
-                           for (char& c : s)
-                             if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
-                           return s;
-                         });
+                         [](const auto& info) { return ::simready::test::test_name_from_path(info.param); });
 
 // Issue 3's quality figures on the clean models at default settings (resolution 256).
 class ConvertCleanModel : public ::testing::TestWithParam<const char*> {};
@@ -161,12 +156,7 @@ INSTANTIATE_TEST_SUITE_P(Data, ConvertCleanModel,
                          ::testing::Values("classic_uv/spot_triangulated.obj", "classic_uv/bob_tri.obj",
                                            "anatomical_nouv/cgal_femur.off",
                                            "anatomical_uv/makehuman_body_only_EXTRACTED.obj"),
-                         [](const auto& info) {
-                           std::string s = fs::path(info.param).stem().string();
-                           for (char& c : s)
-                             if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
-                           return s;
-                         });
+                         [](const auto& info) { return ::simready::test::test_name_from_path(info.param); });
 
 TEST(ConvertCleanModel, SpotAndBobStayWithinATenthOfAnEdgeOfTheSource) {
   // The paper's RSD (distance / source edge length) on the two clean UV models.

@@ -890,11 +890,7 @@ INSTANTIATE_TEST_SUITE_P(Data, OffRealModels,
                                            RealModel{"broken_nouv/cgal_mannequin-devil.off", 25888},
                                            RealModel{"broken_nouv/cgal_elephant-with-holes.off", 4463}),
                          [](const ::testing::TestParamInfo<RealModel>& info) {
-                           // Test names from the file stem: letters and digits only.
-                           std::string name = fs::path(info.param.path).stem().string();
-                           for (char& c : name)
-                             if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
-                           return name;
+                           return ::simready::test::test_name_from_path(info.param.path);
                          });
 
 TEST(StlRealModel, OpenscadBackToBackTetrahedra) {

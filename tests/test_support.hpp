@@ -8,6 +8,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <cctype>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -20,6 +21,15 @@ namespace simready::test {
 inline std::filesystem::path data_dir() {
   if (const char* env = std::getenv("SIMREADY_DATA_DIR"); env && *env) return env;
   return SIMREADY_DEFAULT_DATA_DIR;
+}
+
+/// A GoogleTest parameter name from a model path: its stem, every other character than a letter or
+/// digit replaced by '_'.
+inline std::string test_name_from_path(const std::string& path) {
+  std::string s = std::filesystem::path(path).stem().string();
+  for (char& c : s)
+    if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
+  return s;
 }
 
 /// Path of a real model; skips the calling test with a notice when the data folder is absent.

@@ -93,18 +93,27 @@ TEST(SourceAtlas, CutSplitsEveryTriangleThatStraddlesACubeEdge) {
   const uv::UVSurface cut = uv::cut_along_seams(atlas, points, triangles, o);
   EXPECT_GT(cut.triangles.size(), triangles.size());
   EXPECT_GT(cut.seam_edges.size(), 0u);
+  // Every corner of every cut triangle lies on the triangle's chart: its closest point in that
+  // chart is as close as its closest point anywhere (on the chart, or on its border seam).
   for (std::size_t t = 0; t < cut.triangles.size(); ++t) {
     ASSERT_TRUE(cut.has_uv(t));
-    // Each corner projected inside the triangle's chart gives the UV the corner carries.
     for (int k = 0; k < 3; ++k) {
       const Vec3& x = cut.points[cut.triangles[t][k]];
-      const Vec2 expected = atlas.uv_at(atlas.locate(x, Vec3::Zero(), cut.chart[t]));
-      EXPECT_NEAR((cut.uvs[t][k] - expected).norm(), 0.0, 1e-9);
+      const uv::Host in_chart = atlas.locate(x, Vec3::Zero(), cut.chart[t]);
+      EXPECT_NEAR(in_chart.distance, atlas.locate(x).distance, 1e-6) << "triangle " << t << " corner " << k;
+      EXPECT_NEAR((cut.uvs[t][k] - atlas.uv_at(in_chart)).norm(), 0.0, 1e-9);
     }
   }
-  // Nearest, on the same target, interpolates across the cube's edges.
+  // Nearest, on the same target, keeps the octahedron's triangles, whose corners lie on different
+  // charts: its triangles interpolate across the cube's edges.
   const uv::UVSurface nearest = uv::transfer_nearest(atlas, points, triangles, o);
-  EXPECT_EQ(nearest.triangles.size(), triangles.size());
+  ASSERT_EQ(nearest.triangles.size(), triangles.size());
+  for (const Triangle& t : nearest.triangles) {
+    const Index c0 = atlas.chart(atlas.locate(nearest.points[t[0]]).triangle);
+    bool straddles = false;
+    for (int k = 1; k < 3; ++k) straddles = straddles || atlas.chart(atlas.locate(nearest.points[t[k]]).triangle) != c0;
+    EXPECT_TRUE(straddles);
+  }
 }
 
 TEST(Textures, SizesOfPngAndJpegAndTheMaterialsThatUseThem) {
@@ -160,12 +169,7 @@ INSTANTIATE_TEST_SUITE_P(Data, UVCutModel,
                          ::testing::Values(std::pair{"classic_uv/bob_tri.obj", 2.0},
                                            std::pair{"anatomical_uv/sofa_tongue.obj", 0.5},
                                            std::pair{"anatomical_uv/makehuman_body_only_EXTRACTED.obj", 1.0}),
-                         [](const auto& info) {
-                           std::string s = fs::path(info.param.first).stem().string();
-                           for (char& ch : s)
-                             if (!std::isalnum(static_cast<unsigned char>(ch))) ch = '_';
-                           return s;
-                         });
+                         [](const auto& info) { return ::simready::test::test_name_from_path(info.param.first); });
 
 TEST(UVTransfer, TongueSlitsAreSeparatedIntoSheets) {
   // The tongue's only island is mirrored and its 70 seam edges are slits: they must be cut too.

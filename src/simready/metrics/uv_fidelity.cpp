@@ -34,7 +34,8 @@ double percentile(std::vector<float>& sorted, double q) {
   return i + 1 < sorted.size() ? sorted[i] * (1 - f) + sorted[i + 1] * f : sorted[i];
 }
 
-void finish(UVErrorSummary& s, double broken_texels) {
+/// Counts and percentiles from the raw values (broken faces are counted where they are measured).
+void summarize(UVErrorSummary& s) {
   std::sort(s.worst.begin(), s.worst.end(), [](const auto& a, const auto& b) { return a.texels > b.texels; });
   if (s.worst.size() > 10) s.worst.resize(10);
   s.samples = s.sample_errors.size();
@@ -48,8 +49,6 @@ void finish(UVErrorSummary& s, double broken_texels) {
   s.p95 = percentile(e, 0.95);
   s.p99 = percentile(e, 0.99);
   s.max = e.empty() ? 0.0 : e.back();
-  s.broken_faces = static_cast<std::size_t>(
-      std::count_if(s.face_max_errors.begin(), s.face_max_errors.end(), [&](float x) { return x > broken_texels; }));
 }
 
 nlohmann::json summary_json(const UVErrorSummary& s) {
@@ -175,6 +174,7 @@ UVFidelity measure_uv_fidelity(const uv::SourceAtlas& atlas, const uv::UVSurface
     into.sample_errors.insert(into.sample_errors.end(), r.errors.begin(), r.errors.end());
     into.face_max_errors.push_back(r.max_error);
     if (r.max_error > o.broken_texels) {
+      ++into.broken_faces;
       const Triangle& f = s.triangles[t];
       into.worst.push_back({static_cast<Index>(t), (s.points[f[0]] + s.points[f[1]] + s.points[f[2]]) / 3.0, r.max_error});
     }
@@ -184,14 +184,13 @@ UVFidelity measure_uv_fidelity(const uv::SourceAtlas& atlas, const uv::UVSurface
       into.flipped_faces += r.flipped;
     }
   }
-  finish(out.transferred, o.broken_texels);
-  finish(out.created, o.broken_texels);
+  summarize(out.transferred);
+  summarize(out.created);
   return out;
 }
 
 UVFidelity merge(const std::vector<UVFidelity>& parts) {
   UVFidelity out;
-  double broken = 4;
   for (const UVFidelity& p : parts) {
     out.faces_without_uv += p.faces_without_uv;
     out.faces_missing_uv += p.faces_missing_uv;
@@ -209,12 +208,8 @@ UVFidelity merge(const std::vector<UVFidelity>& parts) {
       into->worst.insert(into->worst.end(), from->worst.begin(), from->worst.end());
     }
   }
-  // Broken faces were judged per part (same threshold); keep the sums, recompute the rest.
-  for (UVErrorSummary* s : {&out.transferred, &out.created}) {
-    const std::size_t b = s->broken_faces;
-    finish(*s, broken);
-    s->broken_faces = b;
-  }
+  summarize(out.transferred);
+  summarize(out.created);
   return out;
 }
 

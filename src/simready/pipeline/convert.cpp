@@ -184,10 +184,18 @@ double default_edge_length(const Part& part) {
   return std::clamp(part.source_edge_length, part.voxel_size, 8.0 * part.voxel_size);
 }
 
-/// The remeshing options of a part: its sizing field and projection. \p scale multiplies the edge
-/// length everywhere, \p contact_scale the edge length next to other parts. The functions refer to
-/// \p part and \p options, which must outlive them.
-RemeshOptions remesh_options(Part& part, const ConvertOptions& options, double scale, double contact_scale) {
+/// A part's remeshing set-up: the options (sizing field and projection) and the lengths they use.
+struct RemeshSetup {
+  RemeshOptions options;
+  double uniform_length = 0;  ///< the edge length before curvature and contact refinement
+  double contact_length = 0;  ///< the edge length next to other parts
+  bool curvature_limited = false;
+};
+
+/// The remeshing set-up of a part. \p scale multiplies the edge length everywhere, \p
+/// contact_scale the edge length next to other parts. The functions refer to \p part and \p
+/// options, which must outlive them.
+RemeshSetup remesh_setup(Part& part, const ConvertOptions& options, double scale, double contact_scale) {
   const double uniform = scale * (options.edge_length > 0 ? options.edge_length : default_edge_length(part));
   // Sizing field: adaptive on request; by default the uniform length, refined only where the
   // surface curves too much for it (chord error above 5% of the length, so the paper's RSD stays
@@ -226,7 +234,7 @@ RemeshOptions remesh_options(Part& part, const ConvertOptions& options, double s
     if (part.contact_tree && part.contact_tree->closest_point(on_source.point, clearance).triangle != kNone) return on_iso.point;
     return on_source.point;
   };
-  const double contact_length = contact_scale * std::max(2.0 * part.voxel_size, 0.0);
+  const double contact_length = contact_scale * 2.0 * part.voxel_size;
   auto target_length = [=](const Vec3& x) -> double {
     const Part& part = *pp;
     double length = uniform;
@@ -245,24 +253,24 @@ RemeshOptions remesh_options(Part& part, const ConvertOptions& options, double s
     }
     return length;
   };
-  RemeshOptions ro;
-  ro.iterations = options.remesh_iterations;
-  ro.target_edge_length = target_length;
-  ro.project = project;
-  return ro;
+  RemeshSetup setup;
+  setup.options.iterations = options.remesh_iterations;
+  setup.options.target_edge_length = target_length;
+  setup.options.project = project;
+  setup.uniform_length = uniform;
+  setup.contact_length = contact_length;
+  setup.curvature_limited = curvature_limited;
+  return setup;
 }
 
 /// Remeshes the part's isosurface (see remesh_options for the scales).
 sdf::TriangleSoup remesh_part(Part& part, const ConvertOptions& options, double scale, double contact_scale) {
-  const RemeshOptions ro = remesh_options(part, options, scale, contact_scale);
-  const double uniform = scale * (options.edge_length > 0 ? options.edge_length : default_edge_length(part));
-  const bool curvature_limited = options.adaptive || options.edge_length <= 0;
-  const double contact_length = contact_scale * 2.0 * part.voxel_size;
+  const RemeshSetup setup = remesh_setup(part, options, scale, contact_scale);
   const TriangleSurface input{part.isosurface.points, part.isosurface.triangles, {}};
   RemeshStats stats;
   TriangleSurface out;
   try {
-    out = remesh(input, ro, &stats);
+    out = remesh(input, setup.options, &stats);
   } catch (const std::invalid_argument& e) {
     // The isosurface itself is not a manifold here: keep it, verification names the part.
     part.warnings.push_back(std::string("not remeshed: ") + e.what());
@@ -272,10 +280,10 @@ sdf::TriangleSoup remesh_part(Part& part, const ConvertOptions& options, double 
   part.remeshed = true;
   part.remesh_scale = scale;
   part.contact_scale = contact_scale;
-  part.report["remesh"] = {{"target_edge_length", uniform},
-                           {"contact_edge_length", part.contact_tree ? nlohmann::json(contact_length) : nlohmann::json(nullptr)},
+  part.report["remesh"] = {{"target_edge_length", setup.uniform_length},
+                           {"contact_edge_length", part.contact_tree ? nlohmann::json(setup.contact_length) : nlohmann::json(nullptr)},
                            {"adaptive", options.adaptive},
-                           {"curvature_limited", curvature_limited},
+                           {"curvature_limited", setup.curvature_limited},
                            {"iterations", stats.iterations},
                            {"splits", stats.splits},
                            {"collapses", stats.collapses},
@@ -377,7 +385,7 @@ void transfer_part_uvs(Part& part, uv::TransferMode mode, const Mesh& tri, const
       bool done = false;
       if (part.remeshed) {
         // Remesh with the seams hard, at the part's own sizing, projecting onto the cut surface.
-        RemeshOptions ro = remesh_options(part, options, part.remesh_scale, part.contact_scale);
+        RemeshOptions ro = remesh_setup(part, options, part.remesh_scale, part.contact_scale).options;
         const ReferenceSurface reference(cut.points, cut.triangles);
         ro.project = [&](const Vec3& x) { return reference.closest_point(x); };
         ro.hard_edge_tolerance = 0.1 * voxel;
@@ -816,10 +824,10 @@ ConvertResult convert(const Mesh& source, const ConvertOptions& options) {
   out.material_names = source.material_names;
   out.material_libraries = source.material_libraries;
   out.source_dir = source.source_dir;
-  std::map<Index, std::vector<Index>> uv_of_point;
   for (Part* p : kept) {
     const Index part_index = out.part_index(p->name);
     const Index offset = static_cast<Index>(out.points.size());
+    std::vector<std::vector<Index>> uv_of_point(p->uv ? p->result.points.size() : 0);  // the part's vt per point
     out.points.insert(out.points.end(), p->result.points.begin(), p->result.points.end());
     for (std::size_t f = 0; f < p->result.triangles.size(); ++f) {
       const Triangle& t = p->result.triangles[f];
@@ -829,7 +837,7 @@ ConvertResult convert(const Mesh& source, const ConvertOptions& options) {
         Index uvi[3];
         for (int k = 0; k < 3; ++k) {
           const Vec2& u = p->uv->uvs[f][k];
-          auto& list = uv_of_point[pts[k]];
+          auto& list = uv_of_point[t[k]];
           auto it = std::find_if(list.begin(), list.end(), [&](Index i) { return out.uvs[i] == u; });
           if (it == list.end()) {
             list.push_back(static_cast<Index>(out.uvs.size()));
