@@ -19,12 +19,17 @@ configure: deps $(BUILD)/build.ninja
 build: configure
 	cmake --build $(BUILD) -j$(JOBS)
 
-# The main job on our example: its defects, then the conversion into simulation-ready parts.
+# The main job on our example: its defects, the conversion into simulation-ready parts with their
+# tet mesh, and a short soft-body run on it (the capsules as 10 cm bodies, fixed along their bottoms).
 run: build
 	./$(BUILD)/simready inspect examples/capsules.obj
 	mkdir -p $(BUILD)/example
 	./$(BUILD)/simready convert examples/capsules.obj -o $(BUILD)/example/capsules_simready.obj \
-	  --report $(BUILD)/example/capsules_report.json
+	  --tet $(BUILD)/example/capsules.vtu --report $(BUILD)/example/capsules_report.json
+	./$(BUILD)/simready simulate $(BUILD)/example/capsules.vtu --steps 20 --unit-scale 0.04 --fix-bottom 0.1 \
+	  -o $(BUILD)/example/frames --every 5 --report $(BUILD)/example/simulation_report.json -q
+	@echo "summary: $(BUILD)/example/capsules_simready.obj (surface with UVs), $(BUILD)/example/capsules.vtu (tets)," \
+	  "$(BUILD)/example/frames/simulation.pvd (open in ParaView), reports in $(BUILD)/example/"
 
 test: build
 	cd $(BUILD) && ctest --output-on-failure -j$(JOBS)

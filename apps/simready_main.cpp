@@ -5,6 +5,9 @@
 #include "simready/io/write_mesh.hpp"
 #include "simready/mesh/inspect.hpp"
 #include "simready/pipeline/convert.hpp"
+#include "simready/sim/simulate.hpp"
+#include "simready/tet/tet_io.hpp"
+#include "simready/tet/tetrahedralize.hpp"
 
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
@@ -18,6 +21,7 @@
 #include <filesystem>
 #include <memory>
 #include <new>
+#include <limits>
 
 namespace {
 
@@ -74,7 +78,7 @@ class ProgressBar {
 };
 
 struct ConvertArgs {
-  std::string input, output, report;
+  std::string input, output, report, tet;
   std::string merge = "none", priority, project = "source", uv_transfer = "cut";
   std::vector<std::string> csg;
   double max_memory_gib = 0;
@@ -95,11 +99,22 @@ std::vector<std::string> split_commas(const std::string& s) {
   return out;
 }
 
+void print_tet_summary(const nlohmann::json& total, const std::string& path) {
+  std::cout << fmt::format("  tet mesh {}: {} tets, {} points, dihedral angles {:.1f} to {:.1f} degrees, radius-edge p95 "
+                           "{:.2f}, tet / surface volume differ by {:.1e}\n",
+                           path, total["tetrahedra"].get<std::size_t>(), total["points"].get<std::size_t>(),
+                           total["min_dihedral_degrees"].get<double>(), total["max_dihedral_degrees"].get<double>(),
+                           total["radius_edge_ratio"]["p95"].get<double>(), total["volume_relative_difference"].get<double>());
+}
+
 int run_convert(ConvertArgs& args) {
   using namespace simready;
   const std::string out_ext = io::lowercase_extension(args.output);
   if (out_ext != "obj" && out_ext != "ply")
     throw InputError(args.output, "output must be an .obj or .ply file");
+  if (!args.tet.empty() && !tet::is_tet_mesh_extension(args.tet))
+    throw InputError(args.tet, "the tet mesh must be a .vtu, .msh, .mesh or .node file");
+  args.options.tetrahedralize = !args.tet.empty();
   pipeline::ConvertOptions& o = args.options;
   o.merge = args.merge == "all" ? pipeline::MergeMode::all : pipeline::MergeMode::none;
   o.priority = split_commas(args.priority);
@@ -136,6 +151,7 @@ int run_convert(ConvertArgs& args) {
     const fs::path rel = fs::relative(fs::absolute(from, ec), out_dir, ec);
     if (!ec && !rel.empty()) lib = rel.generic_string();
   }
+  if (!args.tet.empty()) tet::write_tet_mesh(result.volume, args.tet);
   if (out_ext == "obj")
     io::write_obj(result.output, args.output);
   else
@@ -164,7 +180,172 @@ int run_convert(ConvertArgs& args) {
                                t["density_ratio"]["inside_percent"].get<double>(), t["flipped_faces"].get<std::size_t>());
     }
   }
+  if (!args.tet.empty()) print_tet_summary(result.report["total"]["tetrahedralization"]["total"], args.tet);
   return kExitOk;
+}
+
+struct TetrahedralizeArgs {
+  std::string input, output, report;
+  simready::tet::TetOptions options;
+};
+
+int run_tetrahedralize(const TetrahedralizeArgs& args) {
+  using namespace simready;
+  if (!tet::is_tet_mesh_extension(args.output))
+    throw InputError(args.output, "the tet mesh must be a .vtu, .msh, .mesh or .node file");
+  const Mesh surface = read_input(args.input);
+  tet::PartsTetResult result = tet::tetrahedralize_parts(surface, args.options);
+  result.report["input"] = args.input;
+  result.report["output"] = args.output;
+  if (!args.report.empty())
+    io::write_atomically(args.report, [&](std::ostream& out) { out << dump_json(result.report, 2) << "\n"; });
+  if (!result.ok()) {
+    for (const std::string& f : result.failures) std::cerr << "simready: error: " << args.input << ": part " << f << "\n";
+    std::cerr << "simready: error: no output written\n";
+    return kExitBadInput;
+  }
+  tet::write_tet_mesh(result.mesh, args.output);
+  for (const nlohmann::json& p : result.report["parts"])
+    std::cout << fmt::format("  {:<28} {:>9} tets  dihedral {:5.1f}..{:5.1f} deg  radius-edge p95 {:.2f}  volume "
+                             "difference {:.1e}  {:.2f} s\n",
+                             p["name"].get<std::string>(), p["quality"]["tetrahedra"].get<std::size_t>(),
+                             p["quality"]["min_dihedral_degrees"].get<double>(), p["quality"]["max_dihedral_degrees"].get<double>(),
+                             p["quality"]["radius_edge_ratio"]["p95"].get<double>(),
+                             p["quality"]["volume_relative_difference"].get<double>(), p["seconds"].get<double>());
+  print_tet_summary(result.report["total"], args.output);
+  return kExitOk;
+}
+
+struct SimulateArgs {
+  std::string input, output_dir, report, fix_part, gravity = "0,-9.81,0";
+  double fix_below = std::numeric_limits<double>::quiet_NaN(), fix_bottom = std::numeric_limits<double>::quiet_NaN();
+  int steps = 100, every = 1;
+  double unit_scale = 1;  ///< meters per model unit
+  std::string solver = "auto";
+  bool quiet = false;
+  simready::sim::Material material;
+  simready::sim::StepOptions step;
+};
+
+simready::Vec3 parse_vector(const std::string& text, const std::string& what) {
+  const std::vector<std::string> items = split_commas(text);
+  simready::Vec3 v;
+  try {
+    if (items.size() != 3) throw std::invalid_argument(text);
+    for (int k = 0; k < 3; ++k) v[k] = std::stod(items[k]);
+  } catch (const std::exception&) {
+    throw simready::InputError(what, "expected three numbers x,y,z, got '" + text + "'");
+  }
+  return v;
+}
+
+int run_simulate(SimulateArgs& args) {
+  using namespace simready;
+  args.step.gravity = parse_vector(args.gravity, "--gravity");
+  args.step.solver = args.solver == "direct" ? sim::Solver::direct
+                     : args.solver == "cg"   ? sim::Solver::conjugate_gradient
+                                             : sim::Solver::automatic;
+  // The physics runs in meters; heights, frames and the summary stay in model units.
+  tet::TetMesh model = tet::read_vtu(args.input);
+  tet::TetMesh mesh = model;
+  for (Vec3& p : mesh.points) p *= args.unit_scale;
+  // "Below" is along the up axis, against gravity (y when there is none).
+  const Vec3 up = args.step.gravity.norm() > 0 ? Vec3(-args.step.gravity.normalized()) : Vec3(0, 1, 0);
+  double low = std::numeric_limits<double>::infinity(), high = -low;
+  for (const Vec3& p : mesh.points) {
+    low = std::min(low, up.dot(p));
+    high = std::max(high, up.dot(p));
+  }
+  std::vector<char> fixed(mesh.points.size(), 0);
+  std::string fixing = "no fixed points (free fall)";
+  try {
+    if (!args.fix_part.empty()) {
+      fixed = sim::points_of_part(mesh, args.fix_part);
+      fixing = "part '" + args.fix_part + "' fixed";
+    } else if (!std::isnan(args.fix_below) || !std::isnan(args.fix_bottom)) {
+      const double height =
+          !std::isnan(args.fix_below) ? args.fix_below * args.unit_scale : low + args.fix_bottom * (high - low);
+      fixed = sim::points_below(mesh, up, height);
+      fixing = fmt::format("points up to height {:.4g} fixed (the mesh spans {:.4g} to {:.4g} along the up axis)",
+                           height / args.unit_scale, low / args.unit_scale, high / args.unit_scale);
+    }
+  } catch (const std::invalid_argument& e) {
+    throw InputError(args.input, e.what());
+  }
+  const std::size_t fixed_count = static_cast<std::size_t>(std::count(fixed.begin(), fixed.end(), 1));
+  if ((!args.fix_part.empty() || !std::isnan(args.fix_below) || !std::isnan(args.fix_bottom)) && fixed_count == 0)
+    throw InputError(args.input, fmt::format("no point is fixed: the mesh spans {:.4g} to {:.4g} along the up axis",
+                                             low / args.unit_scale, high / args.unit_scale));
+  std::unique_ptr<sim::CorotationalFem> fem;
+  try {
+    fem = std::make_unique<sim::CorotationalFem>(mesh, args.material, fixed);
+  } catch (const std::invalid_argument& e) {
+    throw InputError(args.input, e.what());
+  }
+  std::cout << fmt::format("simready simulate: {}  ({} points, {} tets, {} parts; {}, {} of them)\n", args.input,
+                           mesh.points.size(), mesh.tets.size(), mesh.region_names.size(), fixing, fixed_count);
+  if (fem->num_degenerate_tets())
+    std::cerr << fmt::format("simready: warning: {}: {} tets have no volume (below 1e-10 of the mean); they carry no "
+                             "mass or stiffness\n", args.input, fem->num_degenerate_tets());
+  std::vector<std::pair<double, std::string>> frames;
+  namespace fs = std::filesystem;
+  auto write_frame = [&](int s) {
+    if (args.output_dir.empty() || s % args.every != 0) return;
+    tet::TetMesh frame = model;
+    tet::Field displacement{"displacement", 3, {}}, velocity{"velocity", 3, {}};
+    for (std::size_t p = 0; p < mesh.points.size(); ++p) {
+      frame.points[p] = fem->positions()[p] / args.unit_scale;
+      const Vec3 d = frame.points[p] - model.points[p];
+      displacement.values.insert(displacement.values.end(), {d.x(), d.y(), d.z()});
+      const Vec3& v = fem->velocities()[p];
+      velocity.values.insert(velocity.values.end(), {v.x(), v.y(), v.z()});
+    }
+    tet::Field ratio{"volume_ratio", 1, {}};
+    ratio.values.reserve(mesh.tets.size());
+    {
+      // Per cell of the file: the simulated tets in order, 1 for the degenerate ones left out.
+      const std::vector<double> simulated = fem->volume_ratios();
+      std::size_t k = 0;
+      for (const tet::Tet& t : mesh.tets)
+        ratio.values.push_back(k < fem->tets().size() && fem->tets()[k] == t ? simulated[k++] : 1.0);
+    }
+    const std::string name = fmt::format("frame_{:05d}.vtu", s);
+    tet::write_vtu(frame, (fs::path(args.output_dir) / name).string(), {displacement, velocity}, {ratio});
+    frames.emplace_back(s * args.step.dt, name);
+  };
+  if (!args.output_dir.empty()) {
+    std::error_code ec;
+    fs::create_directories(args.output_dir, ec);
+    if (ec) throw InputError(args.output_dir, "cannot create the frames folder: " + ec.message());
+  }
+  write_frame(0);
+  const sim::SimulationReport report = sim::run_simulation(*fem, args.step, args.steps, [&](int s, const sim::StepStats& st) {
+    if (!args.quiet)
+      std::cout << fmt::format("  step {:4d}  t {:7.3f} s  CG {:4d} it{}  kinetic {:.4e} J  elastic {:.4e} J  min volume "
+                               "ratio {:.4f}  inverted {}\n",
+                               s, s * args.step.dt, st.iterations, st.converged ? "" : " (not converged)", st.kinetic_energy,
+                               st.elastic_energy, st.min_volume_ratio, st.inverted_tets);
+    write_frame(s);
+  });
+  if (!args.output_dir.empty()) tet::write_pvd((fs::path(args.output_dir) / "simulation.pvd").string(), frames);
+  nlohmann::json j = sim::to_json(report);
+  if (!args.report.empty()) {
+    j["input"] = args.input;
+    j["points"] = mesh.points.size();
+    j["tets"] = mesh.tets.size();
+    j["fixed_points"] = fixed_count;
+    j["degenerate_tets_left_out"] = fem->num_degenerate_tets();
+    j["options"] = {{"dt", args.step.dt}, {"unit_scale", args.unit_scale}, {"steps", args.steps}, {"young", args.material.young},
+                    {"poisson", args.material.poisson}, {"density", args.material.density},
+                    {"damping", args.material.damping}, {"gravity", args.gravity}};
+    io::write_atomically(args.report, [&](std::ostream& out) { out << dump_json(j, 2) << "\n"; });
+  }
+  std::cout << fmt::format("  {} steps in {:.2f} s ({:.3f} s per step, {:.1f} CG iterations on average), min volume ratio "
+                           "{:.4f}: {}\n",
+                           args.steps, report.seconds, j["seconds_per_step"].get<double>(), j["mean_iterations"].get<double>(),
+                           j["min_volume_ratio"].get<double>(), report.ready ? "simulation ready" : "NOT simulation ready: " + report.verdict);
+  if (!args.output_dir.empty()) std::cout << "  frames: " << (fs::path(args.output_dir) / "simulation.pvd").string() << "\n";
+  return report.ready ? kExitOk : kExitInternal;
 }
 
 }  // namespace
@@ -219,7 +400,46 @@ int main(int argc, char** argv) {
                       "than this fraction of the edge")->check(CLI::Range(0.0, 0.5));
   convert->add_option("--report", c.report, "Write every figure as JSON");
   convert->add_flag("--no-tetgen", c.no_tetgen, "Skip the TetGen check");
+  convert->add_option("--tet", c.tet, "Also write the tet mesh of every part (.vtu .msh .mesh .node)");
+  convert->add_option("--tet-quality", o.tet.radius_edge_ratio, "Tet radius-edge ratio bound (TetGen -q; 0: none)")
+      ->check(CLI::Range(0.0, 100.0));
+  convert->add_option("--tet-max-volume", o.tet.max_volume, "Largest tet volume (TetGen -a; 0: no limit)")
+      ->check(CLI::NonNegativeNumber);
   convert->add_flag("-q,--quiet", c.quiet, "No progress bar");
+
+  TetrahedralizeArgs t;
+  CLI::App* tetra = app.add_subcommand("tetrahedralize", "Fill every closed part of a surface mesh with tetrahedra (TetGen)");
+  tetra->add_option("IN", t.input, "Closed surface mesh, one part per group (e.g. the output of convert)")->required();
+  tetra->add_option("-o,--output", t.output, "Tet mesh (.vtu .msh .mesh .node)")->required();
+  tetra->add_option("--tet-quality", t.options.radius_edge_ratio, "Radius-edge ratio bound (TetGen -q; 0: none)")
+      ->check(CLI::Range(0.0, 100.0));
+  tetra->add_option("--tet-max-volume", t.options.max_volume, "Largest tet volume (TetGen -a; 0: no limit)")
+      ->check(CLI::NonNegativeNumber);
+  tetra->add_option("--report", t.report, "Write the tet quality figures as JSON");
+
+  SimulateArgs s;
+  CLI::App* simulate = app.add_subcommand("simulate", "Co-rotational FEM with implicit Euler and gravity on a tet mesh");
+  simulate->add_option("IN", s.input, "Tet mesh (.vtu, as tetrahedralize or convert --tet write it)")->required();
+  simulate->add_option("--steps", s.steps, "Time steps")->check(CLI::Range(0, 1000000));
+  simulate->add_option("--dt", s.step.dt, "Time step (s)")->check(CLI::PositiveNumber);
+  simulate->add_option("--young", s.material.young, "Young's modulus (Pa)")->check(CLI::PositiveNumber);
+  simulate->add_option("--poisson", s.material.poisson, "Poisson's ratio")->check(CLI::Range(0.0, 0.4999));
+  simulate->add_option("--density", s.material.density, "Density (kg/m^3)")->check(CLI::PositiveNumber);
+  simulate->add_option("--damping", s.material.damping, "Stiffness-proportional damping (s)")->check(CLI::NonNegativeNumber);
+  simulate->add_option("--unit-scale", s.unit_scale, "Meters per model unit (0.01 for a model in cm)")->check(CLI::PositiveNumber);
+  simulate->add_option("--gravity", s.gravity, "Gravity x,y,z (m/s^2); up is against it");
+  auto* below = simulate->add_option("--fix-below", s.fix_below, "Fix the points up to this height along the up axis");
+  auto* bottom = simulate->add_option("--fix-bottom", s.fix_bottom, "Fix the lowest fraction of the height (0..1)")
+                     ->check(CLI::Range(0.0, 1.0))
+                     ->excludes(below);
+  simulate->add_option("--fix-part", s.fix_part, "Fix every point of this part")->excludes(below)->excludes(bottom);
+  simulate->add_option("-o,--output", s.output_dir, "Folder for the VTU frames and their simulation.pvd");
+  simulate->add_option("--every", s.every, "Write every Nth step")->check(CLI::PositiveNumber);
+  simulate->add_option("--tolerance", s.step.tolerance, "CG relative residual")->check(CLI::PositiveNumber);
+  simulate->add_option("--solver", s.solver, "Linear solver: auto (direct while affordable), direct (sparse LDLT) or cg")
+      ->check(CLI::IsMember({"auto", "direct", "cg"}));
+  simulate->add_option("--report", s.report, "Write the per-step figures as JSON");
+  simulate->add_flag("-q,--quiet", s.quiet, "No line per step");
 
   try {
     app.parse(argc, argv);
@@ -234,6 +454,8 @@ int main(int argc, char** argv) {
   try {
     if (*inspect) return run_inspect(inspect_input, inspect_json);
     if (*convert) return run_convert(c);
+    if (*tetra) return run_tetrahedralize(t);
+    if (*simulate) return run_simulate(s);
   } catch (const simready::InputError& e) {
     std::cerr << "simready: error: " << e.what() << "\n";
     return kExitBadInput;

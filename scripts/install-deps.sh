@@ -6,7 +6,7 @@ set -euo pipefail
 PACKAGES=(
   cmake ninja-build g++ make pkg-config
   libeigen3-dev libcgal-dev libgmp-dev libmpfr-dev libboost-dev libtbb-dev
-  libopenvdb-dev libboost-iostreams-dev libtet1.5-dev
+  libopenvdb-dev libboost-iostreams-dev libtet1.5-dev libsuitesparse-dev libopenblas0-pthread
   libtinygltf-dev nlohmann-json3-dev libcli11-dev libfmt-dev
   libgtest-dev libgmock-dev libbenchmark-dev
 )

@@ -123,12 +123,29 @@ TEST(ConvertCli, BadOptionsExitWith2AndWriteNothing) {
 }
 
 // Real models, default settings (resolution 256, UV cut): every part must come out simulation
-// ready, after the UV stage's cut and remesh along the seams too.
+// ready, after the UV stage's cut and remesh along the seams too, and fill with tetrahedra
+// (TetGen with quality refinement) whose volume is the surface's.
 class ConvertRealModel : public ::testing::TestWithParam<const char*> {};
 
-TEST_P(ConvertRealModel, EveryPartIsSimulationReady) {
+TEST_P(ConvertRealModel, EveryPartIsSimulationReadyAndTetrahedralizes) {
   SIMREADY_REQUIRE_MODEL(path, GetParam());
-  expect_simulation_ready(convert_model(path));
+  simready::pipeline::ConvertOptions o;
+  o.tetrahedralize = true;
+  const nlohmann::json j = convert_model(path, o);
+  expect_simulation_ready(j);
+  ASSERT_TRUE(j["total"].contains("tetrahedralization"));
+  const nlohmann::json& t = j["total"]["tetrahedralization"]["total"];
+  EXPECT_EQ(t["parts"], j["parts"].size());
+  EXPECT_GT(t["tetrahedra"].get<std::size_t>(), 0u);
+  EXPECT_EQ(t["non_positive_tets"], 0);
+  EXPECT_LT(t["volume_relative_difference"].get<double>(), 1e-6);
+  for (const auto& p : j["parts"]) {
+    SCOPED_TRACE(p["name"].get<std::string>());
+    ASSERT_TRUE(p.contains("tetrahedralization"));
+    EXPECT_TRUE(p["tetrahedralization"]["ok"].get<bool>());
+    EXPECT_LT(p["tetrahedralization"]["quality"]["volume_relative_difference"].get<double>(), 1e-6);
+    EXPECT_GT(p["tetrahedralization"]["quality"]["min_dihedral_degrees"].get<double>(), 0.0);
+  }
 }
 
 INSTANTIATE_TEST_SUITE_P(Data, ConvertRealModel,

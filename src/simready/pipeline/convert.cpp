@@ -853,6 +853,20 @@ ConvertResult convert(const Mesh& source, const ConvertOptions& options) {
     }
   }
 
+  // --- volume mesh (--tet) -----------------------------------------------------------------------
+  nlohmann::json tet_report;
+  if (options.tetrahedralize && result.failures.empty()) {
+    progress("tetrahedra", "", 0.0);
+    tet::PartsTetResult tets = tet::tetrahedralize_parts(out, options.tet);
+    for (const std::string& f : tets.failures) result.failures.push_back("tetrahedralization of part " + f);
+    for (nlohmann::json& entry : tets.report["parts"])
+      for (Part* p : kept)
+        if (p->name == entry["name"]) p->report["tetrahedralization"] = entry;
+    timings["tetrahedralize"] = tets.seconds;
+    tet_report = {{"switches", tets.report["switches"]}, {"total", tets.report["total"]}};
+    result.volume = std::move(tets.mesh);
+  }
+
   // --- report ---------------------------------------------------------------------------------
   nlohmann::json& report = result.report;
   report["options"] = {{"resolution", options.resolution},
@@ -892,6 +906,7 @@ ConvertResult convert(const Mesh& source, const ConvertOptions& options) {
                      {"distance_to_source", metrics::to_json(total_distance)},
                      {"simulation_ready", result.failures.empty()}};
   if (!fidelities.empty()) report["total"]["uv_fidelity"] = metrics::to_json(metrics::merge(fidelities));
+  if (!tet_report.is_null()) report["total"]["tetrahedralization"] = tet_report;
   timings["total"] = seconds_since(t_start);
   report["timings"] = timings;
   rusage usage{};

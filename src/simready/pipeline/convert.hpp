@@ -6,6 +6,7 @@
 #pragma once
 
 #include "simready/mesh/mesh.hpp"
+#include "simready/tet/tetrahedralize.hpp"
 
 #include <nlohmann/json.hpp>
 
@@ -52,11 +53,14 @@ struct ConvertOptions {
   std::string uv_transfer = "cut";  ///< cut, island, nearest or none (stage 2)
   double texture_size = 0;           ///< texels per UV unit for the fidelity figures; 0: the texture's, else 1024
   double snap_ratio = 0.2;           ///< cut: snap instead of split closer than this fraction of an edge
+  bool tetrahedralize = false;       ///< also build the volume mesh (--tet), one region per part
+  tet::TetOptions tet;
   ProgressFn progress;
 };
 
 struct ConvertResult {
   Mesh output;                 ///< every output part as its own group, with the transferred UVs
+  tet::TetMesh volume;         ///< the tet mesh of every part when options.tetrahedralize
   nlohmann::json report;       ///< the --report figures
   std::vector<std::string> warnings;
   std::vector<std::string> failures;  ///< parts that could not be made simulation ready (exit 1)
