@@ -2,6 +2,7 @@
 
 #include "simready/error.hpp"
 #include "simready/mesh/triangle_bvh.hpp"
+#include "simready/remesh/halfedge_mesh.hpp"
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
@@ -120,6 +121,165 @@ Labels common(const Labels& a, const Labels& b) {
 Labels make_labels(Index a, Index b) {
   if (a == b) return {a};
   return a < b ? Labels{a, b} : Labels{b, a};
+}
+
+double corner_angle(const Vec3& at, const Vec3& a, const Vec3& b) {
+  const Vec3 u = a - at, v = b - at;
+  const double nu = u.norm(), nv = v.norm();
+  if (nu == 0 || nv == 0) return 0;
+  return std::acos(std::clamp(u.dot(v) / (nu * nv), -1.0, 1.0));
+}
+
+double min_angle(const Vec3& a, const Vec3& b, const Vec3& c) {
+  return std::min({corner_angle(a, b, c), corner_angle(b, c, a), corner_angle(c, a, b)});
+}
+
+/// Needles and caps the cut leaves where a seam grazes a triangle or several seams meet. First,
+/// edges shorter than \p tiny (points the snaps put nearly on top of each other) are collapsed,
+/// the kept point taking the charts of both. Then a needle's short edge is collapsed when the
+/// charts of the point it removes are among those of the point it keeps (so every seam keeps its
+/// course), and a cap's long edge is flipped when both new triangles keep a common chart. Nothing
+/// may fold, and a change must raise the smallest angle.
+void remove_needles(std::vector<Vec3>& P, std::vector<Triangle>& T, std::vector<Labels>& label, double below_degrees,
+                    double tiny) {
+  HalfedgeMesh m(P, T);
+  const double below = below_degrees * M_PI / 180.0;
+  auto subset = [](const Labels& a, const Labels& b) { return std::includes(b.begin(), b.end(), a.begin(), a.end()); };
+  auto normal = [](const Vec3& a, const Vec3& b, const Vec3& c) { return Vec3((b - a).cross(c - a)); };
+  auto face_min_angle = [&](Index f) {
+    const Index h = m.face_halfedge(f);
+    return min_angle(m.point(m.from_vertex(h)), m.point(m.to_vertex(h)), m.point(m.to_vertex(m.next(h))));
+  };
+  // Collapsing h (from -> to): every other triangle of `from` moves its corner to `to`.
+  auto collapse_keeps_shape = [&](Index h, double floor) {
+    const Index from = m.from_vertex(h), to = m.to_vertex(h);
+    bool ok = true;
+    m.for_each_outgoing(from, [&](Index g) {
+      if (!ok || m.is_boundary_halfedge(g)) return;
+      const Index a = m.to_vertex(g), b = m.to_vertex(m.next(g));
+      if (a == to || b == to) return;  // one of the two triangles that go
+      const Vec3 before = normal(m.point(from), m.point(a), m.point(b)), after = normal(m.point(to), m.point(a), m.point(b));
+      if (!(after.dot(before) > 0.5 * before.norm() * after.norm()) || min_angle(m.point(to), m.point(a), m.point(b)) <= floor)
+        ok = false;
+    });
+    return ok;
+  };
+  for (Index e = 0; e < m.num_edges(); ++e) {
+    if (m.is_removed_edge(e)) continue;
+    const Index h0 = HalfedgeMesh::halfedge(e, 0);
+    if ((m.point(m.from_vertex(h0)) - m.point(m.to_vertex(h0))).norm() >= tiny) continue;
+    for (Index h : {h0, HalfedgeMesh::opposite(h0)}) {
+      const Index from = m.from_vertex(h), to = m.to_vertex(h);
+      if (!m.is_collapse_ok(h) || !collapse_keeps_shape(h, 0.0)) continue;
+      Labels joined;
+      std::set_union(label[from].begin(), label[from].end(), label[to].begin(), label[to].end(), std::back_inserter(joined));
+      label[to] = std::move(joined);
+      m.collapse_edge(h);
+      break;
+    }
+  }
+  std::size_t changes = 1;
+  for (int pass = 0; pass < 4 && changes > 0; ++pass) {
+    changes = 0;
+    for (Index f = 0; f < m.num_faces(); ++f) {
+      if (m.is_removed_face(f)) continue;
+      const double worst = face_min_angle(f);
+      if (worst >= below) continue;
+      // The halfedges of f by the angle facing them: h_short faces the smallest angle.
+      Index hs = m.face_halfedge(f), hl = hs;
+      double smallest = 10, largest = -1;
+      for (Index h = m.face_halfedge(f), k = 0; k < 3; ++k, h = m.next(h)) {
+        const Index opposite_corner = m.to_vertex(m.next(h));
+        const double a = corner_angle(m.point(opposite_corner), m.point(m.from_vertex(h)), m.point(m.to_vertex(h)));
+        if (a < smallest) smallest = a, hs = h;
+        if (a > largest) largest = a, hl = h;
+      }
+      const double shortest_length = (m.point(m.from_vertex(hs)) - m.point(m.to_vertex(hs))).norm();
+      const double longest_length = (m.point(m.from_vertex(hl)) - m.point(m.to_vertex(hl))).norm();
+      if (shortest_length < 0.3 * longest_length) {
+        // A needle (or a cap with its apex near an end): collapse the short edge, one way or the
+        // other; first where the charts allow it as they are, else joining the two points' charts
+        // (the point moves by less than a third of the triangle's size).
+        bool done = false;
+        for (int join = 0; join < 2 && !done; ++join)
+          for (Index h : {hs, HalfedgeMesh::opposite(hs)}) {
+            const Index from = m.from_vertex(h), to = m.to_vertex(h);
+            if ((!join && !subset(label[from], label[to])) || !m.is_collapse_ok(h) || !collapse_keeps_shape(h, worst)) continue;
+            if (join) {
+              Labels joined;
+              std::set_union(label[from].begin(), label[from].end(), label[to].begin(), label[to].end(), std::back_inserter(joined));
+              label[to] = std::move(joined);
+            }
+            m.collapse_edge(h);
+            ++changes;
+            done = true;
+            break;
+          }
+        if (done) continue;
+      }
+      if (largest > 150.0 * M_PI / 180.0) {
+        // A cap: flip its long edge; when that edge is a seam (the flip would cross it), move
+        // the apex, if it is on no seam, half way to the centre of its neighbours instead.
+        const Index e = HalfedgeMesh::edge(hl);
+        const Index a = m.from_vertex(hl), b = m.to_vertex(hl), c = m.to_vertex(m.next(hl));
+        if (!m.is_boundary_edge(e) && m.is_flip_ok(e)) {
+          const Index d = m.to_vertex(m.next(HalfedgeMesh::opposite(hl)));
+          const double before = std::min(worst, min_angle(m.point(b), m.point(a), m.point(d)));
+          const double after = std::min(min_angle(m.point(a), m.point(d), m.point(c)), min_angle(m.point(d), m.point(b), m.point(c)));
+          const Vec3 n = normal(m.point(a), m.point(b), m.point(c)) + normal(m.point(b), m.point(a), m.point(d));
+          if (after > before && normal(m.point(a), m.point(d), m.point(c)).dot(n) > 0 &&
+              normal(m.point(d), m.point(b), m.point(c)).dot(n) > 0) {
+            // An apex on the long edge itself lies on the chart across it too.
+            Labels apex = label[c];
+            if (largest > 179.0 * M_PI / 180.0) {
+              const Labels across = common(common(label[a], label[b]), label[d]);
+              Labels joined;
+              std::set_union(apex.begin(), apex.end(), across.begin(), across.end(), std::back_inserter(joined));
+              apex = std::move(joined);
+            }
+            if (!common(common(label[a], label[d]), apex).empty() && !common(common(label[d], label[b]), apex).empty()) {
+              label[c] = std::move(apex);
+              m.flip_edge(e);
+              ++changes;
+              continue;
+            }
+          }
+        }
+        if (label[c].size() != 1 || m.is_boundary_vertex(c)) continue;
+        Vec3 centre = Vec3::Zero();
+        int ring = 0;
+        m.for_each_outgoing(c, [&](Index g) {
+          centre += m.point(m.to_vertex(g));
+          ++ring;
+        });
+        const Vec3 old = m.point(c), moved = 0.5 * (old + centre / std::max(ring, 1));
+        // Every triangle of c must keep its orientation and the worst of them get better.
+        double worst_before = M_PI, worst_after = M_PI;
+        bool folds = false;
+        m.for_each_outgoing(c, [&](Index g) {
+          if (m.is_boundary_halfedge(g)) return;
+          const Vec3 &p1 = m.point(m.to_vertex(g)), &p2 = m.point(m.to_vertex(m.next(g)));
+          const Vec3 n0 = normal(old, p1, p2), n1 = normal(moved, p1, p2);
+          if (!(n1.dot(n0) > 0.5 * n0.norm() * n1.norm())) folds = true;
+          worst_before = std::min(worst_before, min_angle(old, p1, p2));
+          worst_after = std::min(worst_after, min_angle(moved, p1, p2));
+        });
+        if (folds || worst_after <= worst_before) continue;
+        m.point(c) = moved;
+        ++changes;
+      }
+    }
+  }
+  std::vector<Index> map;
+  std::vector<Vec3> points;
+  std::vector<Triangle> triangles;
+  m.export_triangles(points, triangles, &map);
+  std::vector<Labels> labels(points.size());
+  for (std::size_t v = 0; v < map.size(); ++v)
+    if (map[v] != kNone) labels[map[v]] = std::move(label[v]);
+  P = std::move(points);
+  T = std::move(triangles);
+  label = std::move(labels);
 }
 
 }  // namespace
@@ -405,6 +565,7 @@ UVSurface cut_along_seams(const SourceAtlas& atlas, const std::vector<Vec3>& poi
     if (changes == 0) break;
   }
 
+  remove_needles(P, T, label, 5.0, min_len);
   // Every triangle takes a chart its corners share (the centroid's when it is one of them).
   s.points = std::move(P);
   s.triangles = std::move(T);
