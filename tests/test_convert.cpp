@@ -154,7 +154,8 @@ INSTANTIATE_TEST_SUITE_P(Data, ConvertRealModel,
                                            "anatomical_nouv/cgal_bones.off", "anatomical_uv/sofa_tongue.obj",
                                            "broken_nouv/cgal_elephant-with-holes.off",
                                            "broken_nouv/openscad_issue1580-back-to-back.stl",
-                                           "broken_uv/sofa_frog_body.obj", "broken_nouv/manifold_self_intersectA.obj"),
+                                           "broken_uv/sofa_frog_body.obj", "broken_nouv/manifold_self_intersectA.obj",
+                                           "broken_nouv/manifold_openscad-nonmanifold-crash.obj"),
                          [](const auto& info) { return ::simready::test::test_name_from_path(info.param); });
 
 // Issue 3's quality figures on the clean models at default settings (resolution 256).

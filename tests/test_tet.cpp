@@ -228,6 +228,38 @@ TEST(TetIo, MshMeditAndTetgenFilesCarryEveryElementAndRegion) {
   EXPECT_THROW(tet::write_tet_mesh(m, (dir / "m.stl").string()), InputError);
 }
 
+TEST(TetIo, AnIndependentReaderReadsEveryFormat) {
+  // meshio (Debian's python3-meshio, installed by make's set-up) reads what we write: the same
+  // points, tets, boundary triangles and parts.
+  if (std::system("/usr/bin/python3 -c 'import meshio' >/dev/null 2>&1") != 0)
+    GTEST_SKIP() << "python3-meshio is not installed (scripts/install-deps.sh installs it)";
+  const fs::path dir = scratch_dir();
+  tet::TetMesh m = tet::box_mesh(Vec3(0, 0, 0), Vec3(1, 1, 1), {2, 1, 1}, "a");
+  m.append(tet::box_mesh(Vec3(2, 0, 0), Vec3(3, 1, 1), {1, 2, 1}, "b"));
+  for (const char* ext : {"vtu", "msh", "mesh", "node"}) tet::write_tet_mesh(m, (dir / (std::string("m.") + ext)).string());
+  const std::string script = simready::test::write_text(dir / "read.py", R"(import json, sys, meshio
+out = {}
+for ext in ["vtu", "msh", "mesh", "node"]:
+    m = meshio.read(sys.argv[1] + "/m." + ext, file_format={"node": "tetgen"}.get(ext))
+    out[ext] = {"points": len(m.points),
+                "tetra": sum(len(c.data) for c in m.cells if c.type == "tetra"),
+                "triangle": sum(len(c.data) for c in m.cells if c.type == "triangle"),
+                "names": sorted(k for k in m.field_data)}
+print(json.dumps(out))
+)");
+  const std::string out = (dir / "out.json").string();
+  ASSERT_EQ(std::system(("/usr/bin/python3 '" + script + "' '" + dir.string() + "' > '" + out + "'").c_str()), 0);
+  const nlohmann::json j = nlohmann::json::parse(read_text(out));
+  for (const char* ext : {"vtu", "msh", "mesh", "node"}) {
+    SCOPED_TRACE(ext);
+    EXPECT_EQ(j[ext]["points"], m.points.size());
+    EXPECT_EQ(j[ext]["tetra"], m.tets.size());
+  }
+  EXPECT_EQ(j["msh"]["triangle"], m.boundary.size());
+  EXPECT_EQ(j["mesh"]["triangle"], m.boundary.size());
+  EXPECT_EQ(j["msh"]["names"], (std::vector<std::string>{"a", "a_surface", "b", "b_surface"}));
+}
+
 TEST(TetCli, TetrahedralizeAndSimulateTheExample) {
   const fs::path dir = scratch_dir();
   const std::string surface = (dir / "caps.obj").string(), vtu = (dir / "caps.vtu").string();

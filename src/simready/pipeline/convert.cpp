@@ -616,6 +616,18 @@ ConvertResult convert(const Mesh& source, const ConvertOptions& options) {
     progress("isosurface", part.name, double(i) / order.size());
     const auto t_part = Clock::now();
     part.isosurface = sdf::extract_isosurface(part.level_set);
+    {
+      // Where the field's values disagree with its sign (a sign that flips far from the mesh,
+      // over large caps of self-intersecting thin shells) the isosurface comes out with
+      // zero-area triangles and folds: the field is made a distance field again and re-meshed.
+      bool iso_ok = false;
+      const nlohmann::json first = verify_topology(part.isosurface, &iso_ok);
+      if (!iso_ok && !part.isosurface.triangles.empty()) {
+        sdf::rebuild(part.level_set, options.band_voxels);
+        part.isosurface = sdf::extract_isosurface(part.level_set);
+        part.report["level_set_rebuilt"] = {{"first_isosurface", first}};
+      }
+    }
     part.report["timings"]["isosurface"] = seconds_since(t_part);
     part.report["enclosed_volume_voxels"] = part.level_set.enclosed_volume();
     part.level_set = sdf::LevelSet();  // the voxels are not needed any more: free them early

@@ -8,6 +8,7 @@
 #include <openvdb/tools/Composite.h>
 #include <openvdb/tools/GridTransformer.h>
 #include <openvdb/tools/LevelSetMeasure.h>
+#include <openvdb/tools/LevelSetRebuild.h>
 #include <openvdb/tools/MeshToVolume.h>
 #include <openvdb/tools/SignedFloodFill.h>
 #include <openvdb/tools/VolumeToMesh.h>
@@ -423,6 +424,14 @@ void csg_difference(LevelSet& a, const LevelSet& b, double clearance) {
     });
   }
   openvdb::tools::csgDifference(*a.impl->grid, *other);
+}
+
+void rebuild(LevelSet& level_set, double band_voxels) {
+  if (!level_set.impl->grid) return;
+  const float band = static_cast<float>(band_voxels);
+  openvdb::FloatGrid::Ptr rebuilt = openvdb::tools::levelSetRebuild(*level_set.impl->grid, 0.0f, band, band);
+  rebuilt->setGridClass(openvdb::GRID_LEVEL_SET);
+  level_set.impl->grid = rebuilt;
 }
 
 TriangleSoup extract_isosurface(const LevelSet& level_set, double adaptivity) {

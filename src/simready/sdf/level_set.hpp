@@ -76,4 +76,9 @@ void csg_difference(LevelSet& a, const LevelSet& b, double clearance = 0.0);
 /// outwards; quads are split along their shorter diagonal.
 TriangleSoup extract_isosurface(const LevelSet& level_set, double adaptivity = 0.0);
 
+/// Makes the field a distance field again around its zero level set (OpenVDB levelSetRebuild:
+/// the zero set is meshed and scan-converted anew), for fields whose values away from the zero
+/// crossing disagree with it (a sign that flips far from the mesh, as over the caps of holes).
+void rebuild(LevelSet& level_set, double band_voxels = 3.0);
+
 }  // namespace simready::sdf
