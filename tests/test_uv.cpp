@@ -163,6 +163,8 @@ TEST_P(UVCutModel, CutKeepsTheSeamsAndTheSurfaceSimulationReady) {
   EXPECT_GT(c["faces"].get<std::size_t>(), 1000u);
   EXPECT_LT(c["broken_faces_percent"].get<double>(), GetParam().second);
   EXPECT_GE(c["density_ratio"]["inside_percent"].get<double>(), 99.0);
+  // The cut's needles and caps are cleaned up: no triangle is (nearly) flat.
+  for (const auto& p : cut["parts"]) EXPECT_GT(p["quality"]["min_angle_degrees"].get<double>(), 0.3) << p["name"];
 }
 
 INSTANTIATE_TEST_SUITE_P(Data, UVCutModel,

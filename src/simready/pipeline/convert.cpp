@@ -620,12 +620,23 @@ ConvertResult convert(const Mesh& source, const ConvertOptions& options) {
       // Where the field's values disagree with its sign (a sign that flips far from the mesh,
       // over large caps of self-intersecting thin shells) the isosurface comes out with
       // zero-area triangles and folds: the field is made a distance field again and re-meshed.
+      // Kept only when it is better: closed and clean, and of about the same volume (a part
+      // thinner than the voxels can come back inside out).
       bool iso_ok = false;
       const nlohmann::json first = verify_topology(part.isosurface, &iso_ok);
       if (!iso_ok && !part.isosurface.triangles.empty()) {
-        sdf::rebuild(part.level_set, options.band_voxels);
-        part.isosurface = sdf::extract_isosurface(part.level_set);
-        part.report["level_set_rebuilt"] = {{"first_isosurface", first}};
+        sdf::LevelSet rebuilt = part.level_set.copy();
+        sdf::rebuild(rebuilt, options.band_voxels);
+        sdf::TriangleSoup again = sdf::extract_isosurface(rebuilt);
+        bool again_ok = false;
+        const nlohmann::json second = verify_topology(again, &again_ok);
+        const double before = first["enclosed_volume"].get<double>(), after = second["enclosed_volume"].get<double>();
+        const bool taken = again_ok && after > 0.5 * before && after < 2.0 * before;
+        part.report["level_set_rebuild"] = {{"first_isosurface", first}, {"rebuilt_isosurface", second}, {"taken", taken}};
+        if (taken) {
+          part.level_set = std::move(rebuilt);
+          part.isosurface = std::move(again);
+        }
       }
     }
     part.report["timings"]["isosurface"] = seconds_since(t_part);

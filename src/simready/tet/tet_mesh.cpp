@@ -128,14 +128,13 @@ TetQuality measure_tet_quality(const TetMesh& mesh, Index region) {
   std::vector<double> ratios;
   std::vector<char> used(mesh.points.size(), 0);
   double min_dihedral = M_PI, max_dihedral = 0;
-  const Vec3 origin = mesh.points.empty() ? Vec3::Zero() : mesh.points[0];
   double volume6 = 0;
   for (std::size_t t = 0; t < mesh.tets.size(); ++t) {
     if (region != kNone && mesh.tet_region[t] != region) continue;
     const Tet& v = mesh.tets[t];
     const Vec3 &a = mesh.points[v[0]], &b = mesh.points[v[1]], &c = mesh.points[v[2]], &d = mesh.points[v[3]];
     for (Index i : v) used[i] = 1;
-    const double v6 = signed_volume6(a - origin, b - origin, c - origin, d - origin);
+    const double v6 = signed_volume6(a, b, c, d);  // from edge vectors: no digits lost to a far origin
     volume6 += v6;
     if (v6 <= 0) ++q.non_positive_tets;
     for (double angle : dihedral_angles(a, b, c, d)) {

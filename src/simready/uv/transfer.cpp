@@ -11,6 +11,7 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <memory>
 
 namespace simready::uv {
 namespace {
@@ -142,7 +143,15 @@ double min_angle(const Vec3& a, const Vec3& b, const Vec3& c) {
 /// may fold, and a change must raise the smallest angle.
 void remove_needles(std::vector<Vec3>& P, std::vector<Triangle>& T, std::vector<Labels>& label, double below_degrees,
                     double tiny) {
-  HalfedgeMesh m(P, T);
+  // A surface the half-edge structure cannot hold (a triangle naming a point twice, a
+  // non-manifold edge) is left as it is: the verification that follows refuses it.
+  std::unique_ptr<HalfedgeMesh> structure;
+  try {
+    structure = std::make_unique<HalfedgeMesh>(P, T);
+  } catch (const std::exception&) {
+    return;
+  }
+  HalfedgeMesh& m = *structure;
   const double below = below_degrees * M_PI / 180.0;
   auto subset = [](const Labels& a, const Labels& b) { return std::includes(b.begin(), b.end(), a.begin(), a.end()); };
   auto normal = [](const Vec3& a, const Vec3& b, const Vec3& c) { return Vec3((b - a).cross(c - a)); };
