@@ -128,6 +128,28 @@ TEST(LevelSet, UnionAndIntersection) {
   EXPECT_NEAR(i.enclosed_volume(), lens, 0.05 * lens);
 }
 
+TEST(LevelSet, SmallGridAlignedCubeKeepsItsInside) {
+  // A MakeHuman joint helper: a 0.0745 cube, 4.5 voxels wide. Its faces lie parallel to the grid,
+  // so two neighbouring voxel centres across a face have distances that add up to exactly the
+  // spacing: the sign of one must not spread to the other (it did, and the cube vanished).
+  TriangleSoup cube;
+  const double lo[3] = {-0.0372, 1.8294, 0.1113}, hi[3] = {0.0372, 1.9039, 0.1858};
+  for (int k = 0; k < 8; ++k) cube.points.emplace_back(k & 1 ? hi[0] : lo[0], k & 2 ? hi[1] : lo[1], k & 4 ? hi[2] : lo[2]);
+  const Index quads[6][4] = {{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4}, {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
+  for (const auto& q : quads) {
+    cube.triangles.push_back({q[0], q[1], q[2]});
+    cube.triangles.push_back({q[0], q[2], q[3]});
+  }
+  ASSERT_GT(enclosed_volume(cube), 0.0);  // outward
+  for (double voxel : {0.0165, 0.013, 0.01}) {
+    SCOPED_TRACE(voxel);
+    const TriangleSoup iso = simready::sdf::extract_isosurface(simready::sdf::voxelize(cube, voxel));
+    ASSERT_FALSE(iso.triangles.empty());
+    EXPECT_NEAR(enclosed_volume(iso), std::pow(0.0745, 3), 0.35 * std::pow(0.0745, 3));
+    EXPECT_EQ(simready::analyze_topology(iso.triangles, iso.points.size()).boundary_edges, 0u);
+  }
+}
+
 TEST(LevelSet, ThinSheetVanishes) {
   // An open square: it encloses nothing, so its winding number never passes 0.5.
   TriangleSoup sheet;

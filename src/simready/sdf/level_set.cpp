@@ -72,7 +72,10 @@ openvdb::FloatGrid::Ptr unsigned_band(const TriangleSoup& soup, const openvdb::m
 /// \return the number of winding-number evaluations.
 std::size_t sign_band(openvdb::FloatGrid& grid, const FastWindingNumber& winding, double voxel_size) {
   const float tiny = static_cast<float>(1e-6 * voxel_size);  // no voxel exactly on the isovalue
-  const float near = static_cast<float>(voxel_size);        // steps shorter than this may cross the mesh
+  // Two neighbours can have the mesh between them when their distances add up to at most the
+  // spacing; exactly the spacing for a face parallel to the grid between them, which float
+  // rounding can put either side: a margin keeps the side of one from leaking to the other.
+  const float near = static_cast<float>(1.1 * voxel_size);
   const float evaluate_below = static_cast<float>(0.5 * voxel_size);  // pins the side next to the mesh
   const openvdb::math::Transform& xform = grid.constTransform();
   auto side_at = [&](const openvdb::Coord& ijk) {
