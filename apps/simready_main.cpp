@@ -348,6 +348,14 @@ int run_simulate(SimulateArgs& args) {
   return report.ready ? kExitOk : kExitInternal;
 }
 
+/// The TetGen quality switches, the same for convert --tet and tetrahedralize.
+void add_tet_options(CLI::App* command, simready::tet::TetOptions& options) {
+  command->add_option("--tet-quality", options.radius_edge_ratio, "Tet radius-edge ratio bound (TetGen -q; 0: none)")
+      ->check(CLI::Range(0.0, 100.0));
+  command->add_option("--tet-max-volume", options.max_volume, "Largest tet volume (TetGen -a; 0: no limit)")
+      ->check(CLI::NonNegativeNumber);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -401,20 +409,14 @@ int main(int argc, char** argv) {
   convert->add_option("--report", c.report, "Write every figure as JSON");
   convert->add_flag("--no-tetgen", c.no_tetgen, "Skip the TetGen check");
   convert->add_option("--tet", c.tet, "Also write the tet mesh of every part (.vtu .msh .mesh .node)");
-  convert->add_option("--tet-quality", o.tet.radius_edge_ratio, "Tet radius-edge ratio bound (TetGen -q; 0: none)")
-      ->check(CLI::Range(0.0, 100.0));
-  convert->add_option("--tet-max-volume", o.tet.max_volume, "Largest tet volume (TetGen -a; 0: no limit)")
-      ->check(CLI::NonNegativeNumber);
+  add_tet_options(convert, o.tet);
   convert->add_flag("-q,--quiet", c.quiet, "No progress bar");
 
   TetrahedralizeArgs t;
   CLI::App* tetra = app.add_subcommand("tetrahedralize", "Fill every closed part of a surface mesh with tetrahedra (TetGen)");
   tetra->add_option("IN", t.input, "Closed surface mesh, one part per group (e.g. the output of convert)")->required();
   tetra->add_option("-o,--output", t.output, "Tet mesh (.vtu .msh .mesh .node)")->required();
-  tetra->add_option("--tet-quality", t.options.radius_edge_ratio, "Radius-edge ratio bound (TetGen -q; 0: none)")
-      ->check(CLI::Range(0.0, 100.0));
-  tetra->add_option("--tet-max-volume", t.options.max_volume, "Largest tet volume (TetGen -a; 0: no limit)")
-      ->check(CLI::NonNegativeNumber);
+  add_tet_options(tetra, t.options);
   tetra->add_option("--report", t.report, "Write the tet quality figures as JSON");
 
   SimulateArgs s;

@@ -23,6 +23,15 @@ using Mat3 = Eigen::Matrix3d;
 
 /// The rotation closest to F (polar decomposition by SVD); for an inverted F the proper rotation
 /// that flips the weakest direction, so an inverted element pushes back out (Irving et al. 2004).
+/// The figures of the state (energies, volumes) from \p measured, the solver's kept.
+void take_state(StepStats& into, const StepStats& measured) {
+  into.kinetic_energy = measured.kinetic_energy;
+  into.elastic_energy = measured.elastic_energy;
+  into.gravity_energy = measured.gravity_energy;
+  into.min_volume_ratio = measured.min_volume_ratio;
+  into.inverted_tets = measured.inverted_tets;
+}
+
 Mat3 closest_rotation(const Mat3& F) {
   Eigen::JacobiSVD<Mat3> svd(F, Eigen::ComputeFullU | Eigen::ComputeFullV);
   Mat3 U = svd.matrixU();
@@ -279,12 +288,7 @@ StepStats CorotationalFem::step(const StepOptions& options) {
       x_[p] += dt * v_[p];
     }
   }
-  const StepStats m = measure(options.gravity);
-  stats.kinetic_energy = m.kinetic_energy;
-  stats.elastic_energy = m.elastic_energy;
-  stats.gravity_energy = m.gravity_energy;
-  stats.min_volume_ratio = m.min_volume_ratio;
-  stats.inverted_tets = m.inverted_tets;
+  take_state(stats, measure(options.gravity));
   stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return stats;
 }
@@ -316,11 +320,7 @@ StepStats CorotationalFem::solve_static(const Vec3& gravity, double tolerance, i
     }
   }
   std::fill(v_.begin(), v_.end(), Vec3::Zero());
-  const StepStats m = measure(gravity);
-  stats.elastic_energy = m.elastic_energy;
-  stats.gravity_energy = m.gravity_energy;
-  stats.min_volume_ratio = m.min_volume_ratio;
-  stats.inverted_tets = m.inverted_tets;
+  take_state(stats, measure(gravity));
   stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return stats;
 }
