@@ -51,7 +51,7 @@ struct ChildReport {
   std::uint64_t faces = 0;
   int first_number = 0;
   std::uint64_t points_moved = 0;  ///< input points TetGen did not keep in place (merged as duplicates)
-  int with_mesh = 0;  ///< the arrays follow: points (3 doubles), tets (4 int32), faces (3 int32)
+  int with_mesh = 0;  ///< the arrays follow: points (3 doubles), tets (4 int32)
 };
 
 /// Runs TetGen in this (child) process and writes what it found to \p fd: the report, then the
@@ -118,9 +118,8 @@ void run_tetgen(const std::vector<Vec3>& points, const std::vector<Triangle>& tr
   write_all(fd, &report, sizeof report);
   if (report.with_mesh) {
     write_all(fd, out.pointlist, sizeof(REAL) * 3 * report.points);
-    std::vector<std::int32_t> ints(out.tetrahedronlist, out.tetrahedronlist + 4 * report.tetrahedra);
-    write_all(fd, ints.data(), sizeof(std::int32_t) * ints.size());
-    ints.assign(out.trifacelist, out.trifacelist + 3 * report.faces);
+    // The boundary faces stay behind: -Y keeps the input's, which the parent has.
+    const std::vector<std::int32_t> ints(out.tetrahedronlist, out.tetrahedronlist + 4 * report.tetrahedra);
     write_all(fd, ints.data(), sizeof(std::int32_t) * ints.size());
   }
 }
@@ -223,7 +222,7 @@ ChildOutcome run_in_child(const std::vector<Vec3>& points, const std::vector<Tri
     std::memcpy(&report, bytes.data(), sizeof report);
     outcome.answered = true;
     if (report.with_mesh) {
-      const std::size_t need = sizeof(double) * 3 * report.points + sizeof(std::int32_t) * (4 * report.tetrahedra + 3 * report.faces);
+      const std::size_t need = sizeof(double) * 3 * report.points + sizeof(std::int32_t) * 4 * report.tetrahedra;
       if (bytes.size() - sizeof report != need) {
         outcome.answered = false;
         outcome.message = "TetGen's mesh came back incomplete";
@@ -371,7 +370,6 @@ TetResult tetrahedralize_surface(const std::vector<Vec3>& points, const std::vec
       m.tets[t] = tet;
     }
     // The boundary is the input surface: -Y keeps it, and its points come first and in order.
-    (void)p;
     m.boundary = triangles;
     const std::size_t cavity_tets = remove_cavity_tets(m);
     if (cavity_tets && m.tets.empty()) {
