@@ -40,6 +40,9 @@ find_path(TETGEN_INCLUDE_DIR tetgen.h REQUIRED)
 # SuiteSparse CHOLMOD: the supernodal Cholesky factorization of the FEM's implicit step.
 find_path(CHOLMOD_INCLUDE_DIR cholmod.h PATH_SUFFIXES suitesparse REQUIRED)
 find_library(CHOLMOD_LIBRARY NAMES cholmod REQUIRED)
+# stb (Debian libstb-dev): PNG/JPEG decoding of textures and PNG encoding of the visual report.
+find_path(STB_INCLUDE_DIR stb/stb_image.h REQUIRED)
+find_library(STB_LIBRARY NAMES stb REQUIRED)
 
 # The real models used by tests and benchmarks: one setting, overridable by the environment.
 set(SIMREADY_DEFAULT_DATA_DIR "${CMAKE_SOURCE_DIR}/../shared/data")
@@ -49,8 +52,8 @@ add_library(simready_lib STATIC ${SIMREADY_SOURCES})
 set_target_properties(simready_lib PROPERTIES OUTPUT_NAME simready)
 target_include_directories(simready_lib PUBLIC ${CMAKE_SOURCE_DIR}/src)
 target_link_libraries(simready_lib PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json fmt::fmt TBB::tbb
-                                      PRIVATE CGAL::CGAL TinyGLTF::TinyGLTF OpenVDB::openvdb ${TETGEN_LIBRARY} ${CHOLMOD_LIBRARY})
-target_include_directories(simready_lib PRIVATE ${TETGEN_INCLUDE_DIR} ${CHOLMOD_INCLUDE_DIR})
+                                      PRIVATE CGAL::CGAL TinyGLTF::TinyGLTF OpenVDB::openvdb ${TETGEN_LIBRARY} ${CHOLMOD_LIBRARY} ${STB_LIBRARY})
+target_include_directories(simready_lib PRIVATE ${TETGEN_INCLUDE_DIR} ${CHOLMOD_INCLUDE_DIR} ${STB_INCLUDE_DIR})
 target_compile_definitions(simready_lib PUBLIC SIMREADY_VERSION="${PROJECT_VERSION}")
 # CGAL lives in few translation units; the rest must not pay its compile time.
 add_library(simready ALIAS simready_lib)

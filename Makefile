@@ -25,11 +25,13 @@ run: build
 	./$(BUILD)/simready inspect examples/capsules.obj
 	mkdir -p $(BUILD)/example
 	./$(BUILD)/simready convert examples/capsules.obj -o $(BUILD)/example/capsules_simready.obj \
-	  --tet $(BUILD)/example/capsules.vtu --report $(BUILD)/example/capsules_report.json
+	  --tet $(BUILD)/example/capsules.vtu --report $(BUILD)/example/capsules_report.json \
+	  --report-dir $(BUILD)/example/report
 	./$(BUILD)/simready simulate $(BUILD)/example/capsules.vtu --steps 20 --unit-scale 0.04 --fix-bottom 0.1 \
 	  -o $(BUILD)/example/frames --every 5 --report $(BUILD)/example/simulation_report.json -q
 	@echo "summary: $(BUILD)/example/capsules_simready.obj (surface with UVs), $(BUILD)/example/capsules.vtu (tets)," \
-	  "$(BUILD)/example/frames/simulation.pvd (open in ParaView), reports in $(BUILD)/example/"
+	  "$(BUILD)/example/frames/simulation.pvd (open in ParaView), reports in $(BUILD)/example/" \
+	  "(pictures: $(BUILD)/example/report/index.html)"
 
 test: build
 	cd $(BUILD) && ctest --output-on-failure -j$(JOBS)

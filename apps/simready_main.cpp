@@ -5,6 +5,7 @@
 #include "simready/io/write_mesh.hpp"
 #include "simready/mesh/inspect.hpp"
 #include "simready/pipeline/convert.hpp"
+#include "simready/report/visual_report.hpp"
 #include "simready/sim/simulate.hpp"
 #include "simready/tet/tet_io.hpp"
 #include "simready/tet/tetrahedralize.hpp"
@@ -78,7 +79,7 @@ class ProgressBar {
 };
 
 struct ConvertArgs {
-  std::string input, output, report, tet;
+  std::string input, output, report, report_dir, tet;
   std::string merge = "none", priority, project = "source", uv_transfer = "cut";
   std::vector<std::string> csg;
   double max_memory_gib = 0;
@@ -124,6 +125,7 @@ int run_convert(ConvertArgs& args) {
   o.uv_transfer = args.uv_transfer;
   if (args.max_memory_gib > 0) o.max_memory_bytes = static_cast<std::size_t>(args.max_memory_gib * double(std::size_t(1) << 30));
 
+  if (!args.report_dir.empty()) report::prepare_report_dir(args.report_dir);
   const Mesh source = read_input(args.input);
   ProgressBar bar(!args.quiet && ::isatty(2));
   o.progress = [&](const std::string& stage, const std::string& part, double f) { bar.update(stage, part, f); };
@@ -136,6 +138,14 @@ int run_convert(ConvertArgs& args) {
   // The report is written even when a part failed: it is the diagnosis.
   if (!args.report.empty())
     io::write_atomically(args.report, [&](std::ostream& out) { out << dump_json(result.report, 2) << "\n"; });
+  if (!args.report_dir.empty()) {
+    report::VisualReportOptions vo;
+    vo.input = args.input;
+    vo.output = args.output;
+    const int images = report::write_visual_report(args.report_dir, source, result, vo);
+    std::cerr << "simready: visual report " << (std::filesystem::path(args.report_dir) / "index.html").string() << " (" << images
+              << " images)\n";
+  }
   if (!result.ok()) {
     for (const std::string& f : result.failures) std::cerr << "simready: error: " << f << "\n";
     std::cerr << "simready: error: no output written: the result is not simulation ready\n";
@@ -404,9 +414,13 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"cut", "island", "nearest", "none"}));
   convert->add_option("--texture-size", o.texture_size, "Texels per UV unit for the UV error figures (default: the "
                       "material's texture, else 1024)")->check(CLI::PositiveNumber);
+  convert->add_flag("--texture-clamp", o.texture_clamps, "UV errors for a texture that clamps: UVs a whole repeat apart "
+                    "count as apart (default: the texture repeats, as OBJ and glTF default to)");
   convert->add_option("--snap-ratio", o.snap_ratio, "Cut: move an edge's end onto a seam instead of splitting closer "
                       "than this fraction of the edge")->check(CLI::Range(0.0, 0.5));
   convert->add_option("--report", c.report, "Write every figure as JSON");
+  convert->add_option("--report-dir", c.report_dir, "Write a visual report: DIR/index.html with renders of every part "
+                      "(textured before / after, UV error, distance to the source, UV layout)");
   convert->add_flag("--no-tetgen", c.no_tetgen, "Skip the TetGen check");
   convert->add_option("--tet", c.tet, "Also write the tet mesh of every part (.vtu .msh .mesh .node)");
   add_tet_options(convert, o.tet);

@@ -8,7 +8,7 @@ PACKAGES=(
   libeigen3-dev libcgal-dev libgmp-dev libmpfr-dev libboost-dev libtbb-dev
   libopenvdb-dev libboost-iostreams-dev libtet1.5-dev libsuitesparse-dev libopenblas0-pthread
   libtinygltf-dev nlohmann-json3-dev libcli11-dev libfmt-dev
-  libgtest-dev libgmock-dev libbenchmark-dev python3-meshio
+  libstb-dev libgtest-dev libgmock-dev libbenchmark-dev python3-meshio chromium
 )
 PACKAGES+=("$@")  # extra packages for optional targets (e.g. make fuzz)
 

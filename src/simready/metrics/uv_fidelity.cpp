@@ -22,9 +22,17 @@ struct FaceResult {
   float max_error = 0;
   bool over_no_uv_source = false;  ///< the face's centroid lies on the source's no-UV region
   int density = -1;                ///< -1 undefined, 0 inside, 1 outside
+  double density_ratio = std::numeric_limits<double>::quiet_NaN();
   bool flipped = false;
   std::size_t samples_without_source_uv = 0;
 };
+
+/// Texels between two UVs; modulo whole UV units when the texture repeats.
+double texel_error(const Vec2& a, const Vec2& b, const Vec2& scale, bool repeats) {
+  Vec2 d = a - b;
+  if (repeats) d -= d.array().round().matrix();
+  return d.cwiseProduct(scale).norm();
+}
 
 double percentile(std::vector<float>& sorted, double q) {
   if (sorted.empty()) return 0.0;
@@ -126,12 +134,12 @@ UVFidelity measure_uv_fidelity(const uv::SourceAtlas& atlas, const uv::UVSurface
           uv::Host on;
           on.triangle = g;
           closest_point_on_triangle(p, atlas.points()[gt[0]], atlas.points()[gt[1]], atlas.points()[gt[2]], &on.barycentric);
-          const double e = (uv_out - atlas.uv_at(on)).cwiseProduct(scale).norm();
+          const double e = texel_error(uv_out, atlas.uv_at(on), scale, o.texture_repeats);
           best_any = std::min(best_any, e);
           if (atlas.normal(g).dot(n) >= -0.5) best = std::min(best, e);
         }
         if (!std::isfinite(best)) best = best_any;
-        if (!std::isfinite(best) && atlas.has_uv(h.triangle)) best = (uv_out - atlas.uv_at(h)).cwiseProduct(scale).norm();
+        if (!std::isfinite(best) && atlas.has_uv(h.triangle)) best = texel_error(uv_out, atlas.uv_at(h), scale, o.texture_repeats);
         if (!std::isfinite(best)) {
           ++r.samples_without_source_uv;
           continue;
@@ -151,6 +159,7 @@ UVFidelity measure_uv_fidelity(const uv::SourceAtlas& atlas, const uv::UVSurface
       const double tiny = 1e-12;
       if (host_area > 0 && out_area > 0 && std::abs(host_uv) > tiny * host_area && std::abs(out_uv) > tiny * out_area) {
         const double ratio = (std::abs(out_uv) / out_area) / (std::abs(host_uv) / host_area);
+        r.density_ratio = ratio;
         r.density = (ratio < 1 / o.density_limit || ratio > o.density_limit) ? 1 : 0;
         r.flipped = (out_uv > 0) != (host_uv > 0);
       }
@@ -160,8 +169,13 @@ UVFidelity measure_uv_fidelity(const uv::SourceAtlas& atlas, const uv::UVSurface
   out.texture_width = o.texture_width;
   out.texture_height = o.texture_height;
   out.match_tolerance = o.match_tolerance;
+  out.texture_repeats = o.texture_repeats;
+  out.faces.resize(nt);
   for (std::size_t t = 0; t < nt; ++t) {
     const FaceResult& r = results[t];
+    if (!r.errors.empty()) out.faces[t].max_error = r.max_error;
+    out.faces[t].density_ratio = static_cast<float>(r.density_ratio);
+    out.faces[t].flipped = r.flipped;
     if (!s.has_uv(t)) {
       ++out.faces_without_uv;
       const uv::Host hc = atlas.locate((s.points[s.triangles[t][0]] + s.points[s.triangles[t][1]] + s.points[s.triangles[t][2]]) / 3.0);
@@ -198,6 +212,7 @@ UVFidelity merge(const std::vector<UVFidelity>& parts) {
     out.texture_width = std::max(out.texture_width, p.texture_width);
     out.texture_height = std::max(out.texture_height, p.texture_height);
     out.match_tolerance = std::max(out.match_tolerance, p.match_tolerance);
+    out.texture_repeats = p.texture_repeats;
     for (auto [from, into] : {std::pair{&p.transferred, &out.transferred}, std::pair{&p.created, &out.created}}) {
       into->sample_errors.insert(into->sample_errors.end(), from->sample_errors.begin(), from->sample_errors.end());
       into->face_max_errors.insert(into->face_max_errors.end(), from->face_max_errors.begin(), from->face_max_errors.end());
@@ -216,6 +231,7 @@ UVFidelity merge(const std::vector<UVFidelity>& parts) {
 nlohmann::json to_json(const UVFidelity& f) {
   return {{"texture_size", {f.texture_width, f.texture_height}},
           {"match_tolerance", f.match_tolerance},
+          {"texture_repeats", f.texture_repeats},
           {"transferred", summary_json(f.transferred)},
           {"created_surface", summary_json(f.created)},
           {"faces_without_uv", f.faces_without_uv},

@@ -12,6 +12,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <limits>
 #include <vector>
 
 namespace simready::metrics {
@@ -25,6 +26,10 @@ struct UVFidelityOptions {
   /// Density ratios outside [1 / density_limit, density_limit] count as distorted.
   double density_limit = 2;
   double random_samples_per_face = 4;  ///< on average, distributed by area
+  /// The texture repeats (the default wrap of OBJ/MTL and glTF): UVs a whole number of UV units
+  /// apart sample the same texel, so the error is measured modulo whole repeats. A face smeared
+  /// across the atlas is still caught: its inside interpolates through the UVs in between.
+  bool texture_repeats = true;
   std::uint64_t seed = 1;
 };
 
@@ -52,6 +57,13 @@ struct UVErrorSummary {
   }
 };
 
+/// One output face's figures, for pictures of where the errors are (the visual report).
+struct FaceFidelity {
+  float max_error = std::numeric_limits<float>::quiet_NaN();      ///< texels; NaN: not measured (no UVs)
+  float density_ratio = std::numeric_limits<float>::quiet_NaN();  ///< against the host; NaN: undefined
+  bool flipped = false;
+};
+
 struct UVFidelity {
   UVErrorSummary transferred;  ///< faces on surface the source has
   UVErrorSummary created;      ///< faces on surface stage 1 created (no source UVs to preserve)
@@ -59,6 +71,8 @@ struct UVFidelity {
   std::size_t faces_missing_uv = 0;         ///< of those, faces whose source surface has UVs
   std::size_t samples_without_source_uv = 0;  ///< samples over the source's no-UV region
   double texture_width = 0, texture_height = 0, match_tolerance = 0;
+  bool texture_repeats = true;
+  std::vector<FaceFidelity> faces;  ///< per face of the surface measured (not kept by merge)
 };
 
 /// \pre surface.uvs, .created have one entry per triangle

@@ -430,6 +430,7 @@ void transfer_part_uvs(Part& part, uv::TransferMode mode, const Mesh& tri, const
   fo.texture_width = texels[0];
   fo.texture_height = texels[1];
   fo.match_tolerance = 0.25 * voxel;
+  fo.texture_repeats = !options.texture_clamps;
   part.uv_fidelity = metrics::measure_uv_fidelity(atlas, s, fo);
   j["fidelity"] = metrics::to_json(*part.uv_fidelity);
   j["fidelity_seconds"] = seconds_since(t1);
@@ -852,8 +853,17 @@ ConvertResult convert(const Mesh& source, const ConvertOptions& options) {
     const Index offset = static_cast<Index>(out.points.size());
     std::vector<std::vector<Index>> uv_of_point(p->uv ? p->result.points.size() : 0);  // the part's vt per point
     out.points.insert(out.points.end(), p->result.points.begin(), p->result.points.end());
+    OutputFigures& fig = result.figures;
+    fig.part_texels.push_back(p->uv_fidelity ? std::array<double, 2>{p->uv_fidelity->texture_width, p->uv_fidelity->texture_height}
+                                             : std::array<double, 2>{0.0, 0.0});
+    for (const Vec3& x : p->result.points)
+      fig.point_distance.push_back(static_cast<float>(std::sqrt(p->source_tree->closest_point(x).squared_distance)));
     for (std::size_t f = 0; f < p->result.triangles.size(); ++f) {
       const Triangle& t = p->result.triangles[f];
+      const bool measured = p->uv_fidelity && f < p->uv_fidelity->faces.size();
+      fig.face_uv_error.push_back(measured ? p->uv_fidelity->faces[f].max_error : std::numeric_limits<float>::quiet_NaN());
+      fig.face_density_ratio.push_back(measured ? p->uv_fidelity->faces[f].density_ratio : std::numeric_limits<float>::quiet_NaN());
+      fig.face_created.push_back(p->uv && f < p->uv->created.size() ? p->uv->created[f] : 0);
       const Index pts[3] = {t[0] + offset, t[1] + offset, t[2] + offset};
       if (p->uv && p->uv->has_uv(f)) {
         // One `vt` per distinct UV of a point: a point on a seam gets one per side.
@@ -904,6 +914,7 @@ ConvertResult convert(const Mesh& source, const ConvertOptions& options) {
                        {"clearance", options.clearance},
                        {"uv_transfer", options.uv_transfer},
                        {"texture_size", options.texture_size},
+                       {"texture_clamps", options.texture_clamps},
                        {"snap_ratio", options.snap_ratio}};
   report["parts"] = nlohmann::json::array();
   for (Part* p : kept) {

@@ -10,6 +10,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <array>
 #include <functional>
 #include <string>
 #include <vector>
@@ -52,14 +53,26 @@ struct ConvertOptions {
   bool run_tetgen = true;
   std::string uv_transfer = "cut";  ///< cut, island, nearest or none (stage 2)
   double texture_size = 0;           ///< texels per UV unit for the fidelity figures; 0: the texture's, else 1024
+  bool texture_clamps = false;       ///< UV errors without forgiving whole texture repeats (see UVFidelityOptions)
   double snap_ratio = 0.2;           ///< cut: snap instead of split closer than this fraction of an edge
   bool tetrahedralize = false;       ///< also build the volume mesh (--tet), one region per part
   tet::TetOptions tet;
   ProgressFn progress;
 };
 
+/// Figures per output face and point, in the order of ConvertResult::output: what the visual
+/// report (--report-dir) colours the surface and the UV layout by.
+struct OutputFigures {
+  std::vector<float> face_uv_error;       ///< worst sampled UV error, texels; NaN: not measured
+  std::vector<float> face_density_ratio;  ///< UV density against the host's; NaN: undefined
+  std::vector<char> face_created;         ///< on surface stage 1 created (no source UVs there)
+  std::vector<float> point_distance;      ///< distance to the part's source surface
+  std::vector<std::array<double, 2>> part_texels;  ///< per output part: texels per UV unit (u, v)
+};
+
 struct ConvertResult {
   Mesh output;                 ///< every output part as its own group, with the transferred UVs
+  OutputFigures figures;       ///< per face and point, for pictures
   tet::TetMesh volume;         ///< the tet mesh of every part when options.tetrahedralize
   nlohmann::json report;       ///< the --report figures
   std::vector<std::string> warnings;
