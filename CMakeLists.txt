@@ -88,6 +88,8 @@ if(SIMREADY_BUILD_BENCH)
     target_compile_definitions(${name} PRIVATE SIMREADY_DEFAULT_DATA_DIR="${SIMREADY_DEFAULT_DATA_DIR}")
     set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bench)
   endforeach()
+  # The CGAL peer baseline (alpha wrap + isotropic remeshing) uses CGAL directly.
+  target_link_libraries(peer_cgal_alpha_wrap PRIVATE CGAL::CGAL)
 endif()
 
 if(SIMREADY_FUZZ)

@@ -4,6 +4,7 @@
 #include "simready/io/read_mesh.hpp"
 #include "simready/io/write_mesh.hpp"
 #include "simready/mesh/inspect.hpp"
+#include "simready/pipeline/check.hpp"
 #include "simready/pipeline/convert.hpp"
 #include "simready/report/visual_report.hpp"
 #include "simready/sim/simulate.hpp"
@@ -188,9 +189,60 @@ int run_convert(ConvertArgs& args) {
                                "", p["uv"]["mode"].get<std::string>(), t["texels"]["p99"].get<double>(),
                                t["texels"]["max"].get<double>(), t["broken_faces_percent"].get<double>(),
                                t["density_ratio"]["inside_percent"].get<double>(), t["flipped_faces"].get<std::size_t>());
+      if (p["uv"].contains("comparison"))
+        for (const auto& [mode, b] : p["uv"]["comparison"].items()) {
+          const nlohmann::json& bt = b["fidelity"]["transferred"];
+          std::cout << fmt::format("  {:<28}   same surface, {:<7}: p99 {:.2f} texels, max {:.2f}, {:.2f}% broken faces, {:.2f}% "
+                                   "with density in [0.5, 2], {} flipped\n",
+                                   "", mode, bt["texels"]["p99"].get<double>(), bt["texels"]["max"].get<double>(),
+                                   bt["broken_faces_percent"].get<double>(), bt["density_ratio"]["inside_percent"].get<double>(),
+                                   bt["flipped_faces"].get<std::size_t>());
+        }
     }
   }
   if (!args.tet.empty()) print_tet_summary(result.report["total"]["tetrahedralization"]["total"], args.tet);
+  return kExitOk;
+}
+
+struct CheckArgs {
+  std::string input, source, report;
+  bool no_tetgen = false;
+  simready::pipeline::CheckOptions options;
+};
+
+/// Any surface mesh through simready's own checks (a peer tool's output, or ours).
+int run_check(CheckArgs& args) {
+  using namespace simready;
+  args.options.run_tetgen = !args.no_tetgen;
+  const Mesh mesh = read_input(args.input);
+  std::unique_ptr<Mesh> source;
+  if (!args.source.empty()) source = std::make_unique<Mesh>(read_input(args.source));
+  pipeline::CheckResult result = pipeline::check(mesh, source.get(), args.options);
+  result.report["input"] = args.input;
+  if (source) result.report["source"] = args.source;
+  if (!args.report.empty())
+    io::write_atomically(args.report, [&](std::ostream& out) { out << dump_json(result.report, 2) << "\n"; });
+  const nlohmann::json& total = result.report["total"];
+  std::cout << fmt::format("simready check: {}  ({} parts, {} triangles): {}\n", args.input, total["parts"].get<std::size_t>(),
+                           total["triangles"].get<std::size_t>(), result.simulation_ready ? "simulation ready" : "NOT simulation ready");
+  for (const nlohmann::json& p : result.report["parts"]) {
+    const nlohmann::json& v = p["verification"];
+    std::cout << fmt::format("  {:<28} {:>8} triangles  open edges {}  non-manifold {}/{}  self-intersecting pairs {}  min angle {:.1f}",
+                             p["name"].get<std::string>(), v["triangles"].get<std::size_t>(), v["boundary_edges"].get<std::size_t>(),
+                             v["non_manifold_edges"].get<std::size_t>(), v["non_manifold_vertices"].get<std::size_t>(),
+                             v["self_intersecting_pairs"].get<std::size_t>(), p["quality"]["min_angle_degrees"].get<double>());
+    if (v.contains("tetgen")) std::cout << (v["tetgen"]["accepted"].get<bool>() ? "  TetGen ok" : "  TetGen refused");
+    if (p.contains("distance_to_source"))
+      std::cout << fmt::format("  max distance {:.3f}% of bbox",
+                               100 * p["distance_to_source"]["result_to_source"]["max_fraction_of_bbox_diagonal"].get<double>());
+    std::cout << "\n";
+    if (p.contains("uv")) {
+      const nlohmann::json& t = p["uv"]["fidelity"]["transferred"];
+      std::cout << fmt::format("  {:<28} UVs: p99 {:.2f} texels, max {:.2f}, {:.2f}% broken faces\n", "", t["texels"]["p99"].get<double>(),
+                               t["texels"]["max"].get<double>(), t["broken_faces_percent"].get<double>());
+    }
+  }
+  for (const nlohmann::json& f : result.report["failures"]) std::cout << "  " << f.get<std::string>() << "\n";
   return kExitOk;
 }
 
@@ -414,6 +466,8 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"cut", "island", "nearest", "none"}));
   convert->add_option("--texture-size", o.texture_size, "Texels per UV unit for the UV error figures (default: the "
                       "material's texture, else 1024)")->check(CLI::PositiveNumber);
+  convert->add_flag("--uv-compare", o.compare_uv_modes, "Also measure the nearest and island baselines on the same "
+                    "surface and print them beside the chosen mode");
   convert->add_flag("--texture-clamp", o.texture_clamps, "UV errors for a texture that clamps: UVs a whole repeat apart "
                     "count as apart (default: the texture repeats, as OBJ and glTF default to)");
   convert->add_option("--snap-ratio", o.snap_ratio, "Cut: move an edge's end onto a seam instead of splitting closer "
@@ -425,6 +479,16 @@ int main(int argc, char** argv) {
   convert->add_option("--tet", c.tet, "Also write the tet mesh of every part (.vtu .msh .mesh .node)");
   add_tet_options(convert, o.tet);
   convert->add_flag("-q,--quiet", c.quiet, "No progress bar");
+
+  CheckArgs k;
+  CLI::App* check = app.add_subcommand("check", "Measure any surface mesh with simready's checks (e.g. a peer tool's output)");
+  check->add_option("IN", k.input, "Mesh to check")->required();
+  check->add_option("--source", k.source, "The source it was made from: distance to it and UV error against its UVs");
+  check->add_option("--report", k.report, "Write every figure as JSON");
+  check->add_option("--texture-size", k.options.texture_size, "Texels per UV unit (default: the source's texture, else 1024)")
+      ->check(CLI::PositiveNumber);
+  check->add_flag("--texture-clamp", k.options.texture_clamps, "Count UVs a whole texture repeat apart as apart");
+  check->add_flag("--no-tetgen", k.no_tetgen, "Skip the TetGen check");
 
   TetrahedralizeArgs t;
   CLI::App* tetra = app.add_subcommand("tetrahedralize", "Fill every closed part of a surface mesh with tetrahedra (TetGen)");
@@ -470,6 +534,7 @@ int main(int argc, char** argv) {
   try {
     if (*inspect) return run_inspect(inspect_input, inspect_json);
     if (*convert) return run_convert(c);
+    if (*check) return run_check(k);
     if (*tetra) return run_tetrahedralize(t);
     if (*simulate) return run_simulate(s);
   } catch (const simready::InputError& e) {

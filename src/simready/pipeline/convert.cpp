@@ -1,4 +1,5 @@
 #include "simready/pipeline/convert.hpp"
+#include "simready/pipeline/verify.hpp"
 
 #include "simready/error.hpp"
 #include "simready/io/textures.hpp"
@@ -58,6 +59,7 @@ struct Part {
   bool remeshed = false;                       ///< false: the isosurface was kept as it is
   std::optional<uv::UVSurface> uv;             ///< stage 2's result (its positions are result's)
   std::optional<metrics::UVFidelity> uv_fidelity;
+  std::map<std::string, metrics::UVFidelity> uv_baselines;  ///< --uv-compare: nearest / island on the same surface
   nlohmann::json report = nlohmann::json::object();
   std::vector<std::string> warnings, failures;
 };
@@ -105,29 +107,6 @@ bool boxes_overlap(const BoundingBox& a, const BoundingBox& b, double margin) {
     if (a.max[k] + margin < b.min[k] || b.max[k] + margin < a.min[k]) return false;
   return true;
 }
-
-/// Verification of one closed output surface (no TetGen): topology, degenerate faces, orientation.
-nlohmann::json verify_topology(const sdf::TriangleSoup& s, bool* ok) {
-  const TopologyStats t = analyze_topology(s.triangles, s.points.size());
-  const std::vector<char> degenerate = degenerate_triangles(s.points, s.triangles);
-  double volume6 = 0;
-  for (const Triangle& tri : s.triangles) volume6 += s.points[tri[0]].dot(s.points[tri[1]].cross(s.points[tri[2]]));
-  const auto degenerate_count = static_cast<std::size_t>(std::count(degenerate.begin(), degenerate.end(), 1));
-  *ok = !s.triangles.empty() && t.boundary_edges == 0 && t.non_manifold_edges == 0 && t.non_manifold_vertices == 0 &&
-        t.inconsistent_edges == 0 && degenerate_count == 0 && volume6 > 0;
-  return {{"triangles", s.triangles.size()},
-          {"points", s.points.size()},
-          {"components", t.components},
-          {"boundary_edges", t.boundary_edges},
-          {"non_manifold_edges", t.non_manifold_edges},
-          {"non_manifold_vertices", t.non_manifold_vertices},
-          {"inconsistently_oriented_edges", t.inconsistent_edges},
-          {"degenerate_triangles", degenerate_count},
-          {"genus", t.genus ? nlohmann::json(*t.genus) : nlohmann::json(nullptr)},
-          {"enclosed_volume", volume6 / 6.0},
-          {"oriented_outward", volume6 > 0}};
-}
-
 
 /// Appends \p from to \p into, renumbering its points after those already there.
 void append_soup(sdf::TriangleSoup& into, const sdf::TriangleSoup& from) {
@@ -294,25 +273,13 @@ sdf::TriangleSoup remesh_part(Part& part, const ConvertOptions& options, double 
 /// Verifies one part on its own (topology, self-intersections, quality, TetGen) into its report.
 /// \return whether it is simulation ready by itself.
 bool verify_part(Part& part, bool run_tetgen, double* tetgen_seconds) {
-  bool topo_ok = false;
-  nlohmann::json v = verify_topology(part.result, &topo_ok);
-  const std::size_t self = intersecting_triangle_pairs(part.result.points, part.result.triangles).size();
-  v["self_intersecting_pairs"] = self;
-  part.report["quality"] = metrics::to_json(metrics::triangle_quality(part.result.points, part.result.triangles));
-  part.failures.clear();
-  if (!topo_ok) part.failures.push_back("not a closed, consistently oriented 2-manifold");
-  if (self > 0) part.failures.push_back(fmt::format("{} self-intersecting triangle pairs", self));
-  if (run_tetgen && part.failures.empty()) {
-    const tet::TetgenCheck tc = tet::tetgen_accepts(part.result.points, part.result.triangles);
-    *tetgen_seconds += tc.seconds;
-    v["tetgen"] = {{"accepted", tc.accepted}, {"tetrahedra", tc.tetrahedra}, {"message", tc.message}, {"seconds", tc.seconds}};
-    if (!tc.accepted) part.failures.push_back("TetGen refused it: " + tc.message);
-  }
-  v["simulation_ready"] = part.failures.empty();
-  part.report["verification"] = v;
+  SurfaceVerification v = verify_surface(part.result.points, part.result.triangles, run_tetgen);
+  *tetgen_seconds += v.tetgen_seconds;
+  part.report["quality"] = std::move(v.quality);
+  part.report["verification"] = std::move(v.verification);
+  part.failures = std::move(v.failures);
   return part.failures.empty();
 }
-
 
 /// Texels per UV unit for a part: --texture-size when given, else the size of the diffuse texture
 /// of the part's material when it can be read, else 1024.
@@ -360,6 +327,25 @@ void transfer_part_uvs(Part& part, uv::TransferMode mode, const Mesh& tri, const
   // more than 8 texels straddles one.
   to.slit_jump = atlas.unseparated_slit_edges() > 0 ? 8.0 / std::max(texels[0], texels[1]) : 0.0;
   const sdf::TriangleSoup before = part.result;
+  metrics::UVFidelityOptions fo;
+  fo.texture_width = texels[0];
+  fo.texture_height = texels[1];
+  fo.match_tolerance = 0.25 * voxel;
+  fo.texture_repeats = !options.texture_clamps;
+  if (options.compare_uv_modes) {
+    // The baselines on the same stage 1 surface, measured as the chosen mode is: one run gives
+    // the side-by-side table (what a separate --uv-transfer nearest / island run would report).
+    for (const uv::TransferMode baseline : {uv::TransferMode::nearest, uv::TransferMode::island}) {
+      const auto tb = Clock::now();
+      const uv::UVSurface b = baseline == uv::TransferMode::nearest ? uv::transfer_nearest(atlas, before.points, before.triangles, to)
+                                                                   : uv::transfer_island(atlas, before.points, before.triangles, to);
+      const double transfer_seconds = seconds_since(tb);
+      metrics::UVFidelity f = metrics::measure_uv_fidelity(atlas, b, fo);
+      f.faces.clear();
+      j["comparison"][uv::to_string(baseline)] = {{"fidelity", metrics::to_json(f)}, {"seconds", transfer_seconds}};
+      part.uv_baselines[uv::to_string(baseline)] = std::move(f);
+    }
+  }
   // A source whose charts are as small as the target's triangles (sofa_teeth: every triangle its
   // own chart) has no continuity for a cut to keep: cutting would rebuild the source's own
   // triangulation. Island labelling keeps every output triangle inside one chart.
@@ -426,11 +412,6 @@ void transfer_part_uvs(Part& part, uv::TransferMode mode, const Mesh& tri, const
   j["same_host_triangles"] = s.same_host_triangles;
   j["seconds"] = seconds_since(t0);
   const auto t1 = Clock::now();
-  metrics::UVFidelityOptions fo;
-  fo.texture_width = texels[0];
-  fo.texture_height = texels[1];
-  fo.match_tolerance = 0.25 * voxel;
-  fo.texture_repeats = !options.texture_clamps;
   part.uv_fidelity = metrics::measure_uv_fidelity(atlas, s, fo);
   j["fidelity"] = metrics::to_json(*part.uv_fidelity);
   j["fidelity_seconds"] = seconds_since(t1);
@@ -624,13 +605,13 @@ ConvertResult convert(const Mesh& source, const ConvertOptions& options) {
       // Kept only when it is better: closed and clean, and of about the same volume (a part
       // thinner than the voxels can come back inside out).
       bool iso_ok = false;
-      const nlohmann::json first = verify_topology(part.isosurface, &iso_ok);
+      const nlohmann::json first = verify_topology(part.isosurface.points, part.isosurface.triangles, &iso_ok);
       if (!iso_ok && !part.isosurface.triangles.empty()) {
         sdf::LevelSet rebuilt = part.level_set.copy();
         sdf::rebuild(rebuilt, options.band_voxels);
         sdf::TriangleSoup again = sdf::extract_isosurface(rebuilt);
         bool again_ok = false;
-        const nlohmann::json second = verify_topology(again, &again_ok);
+        const nlohmann::json second = verify_topology(again.points, again.triangles, &again_ok);
         const double before = first["enclosed_volume"].get<double>(), after = second["enclosed_volume"].get<double>();
         const bool taken = again_ok && after > 0.5 * before && after < 2.0 * before;
         part.report["level_set_rebuild"] = {{"first_isosurface", first}, {"rebuilt_isosurface", second}, {"taken", taken}};
@@ -663,7 +644,7 @@ ConvertResult convert(const Mesh& source, const ConvertOptions& options) {
                                             "details may be lost (use a finer --resolution)",
                                             part.name, thickness / part.voxel_size, part.voxel_size));
     bool iso_ok = false;
-    part.report["isosurface"] = verify_topology(part.isosurface, &iso_ok);
+    part.report["isosurface"] = verify_topology(part.isosurface.points, part.isosurface.triangles, &iso_ok);
     part.iso_tree = std::make_unique<TriangleBVH>(part.isosurface.points, part.isosurface.triangles);
     part.source_tree = std::make_unique<TriangleBVH>(part.source.points, part.source.triangles);
     kept.push_back(&part);
@@ -915,6 +896,7 @@ ConvertResult convert(const Mesh& source, const ConvertOptions& options) {
                        {"uv_transfer", options.uv_transfer},
                        {"texture_size", options.texture_size},
                        {"texture_clamps", options.texture_clamps},
+                       {"uv_compare", options.compare_uv_modes},
                        {"snap_ratio", options.snap_ratio}};
   report["parts"] = nlohmann::json::array();
   for (Part* p : kept) {
@@ -940,6 +922,12 @@ ConvertResult convert(const Mesh& source, const ConvertOptions& options) {
                      {"distance_to_source", metrics::to_json(total_distance)},
                      {"simulation_ready", result.failures.empty()}};
   if (!fidelities.empty()) report["total"]["uv_fidelity"] = metrics::to_json(metrics::merge(fidelities));
+  for (const char* baseline : {"nearest", "island"}) {
+    std::vector<metrics::UVFidelity> of_parts;
+    for (Part* p : kept)
+      if (const auto it = p->uv_baselines.find(baseline); it != p->uv_baselines.end()) of_parts.push_back(it->second);
+    if (!of_parts.empty()) report["total"]["uv_comparison"][baseline] = metrics::to_json(metrics::merge(of_parts));
+  }
   if (!tet_report.is_null()) report["total"]["tetrahedralization"] = tet_report;
   timings["total"] = seconds_since(t_start);
   report["timings"] = timings;
