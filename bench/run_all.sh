@@ -59,7 +59,8 @@ for model in $MODELS; do
   name=$(basename "${model%.*}")
   echo "== $name"
   "$bin" inspect "$model" --json > "$OUT/$name.inspect.json" 2> "$OUT/$name.inspect.log"
-  timed "$name.simready" "$bin" convert "$model" -o "$OUT/$name.simready.obj" --uv-compare --report "$OUT/$name.simready.json" -q
+  timed "$name.simready" "$bin" convert "$model" -o "$OUT/$name.simready.obj" --uv-compare --report "$OUT/$name.simready.json" \
+    --report-dir "$OUT/$name.report" -q
   echo "   simready: exit $?"
   if [ "${HIGH:-1}" != 0 ] && [[ " $HIGH_MODELS " == *" $name "* ]]; then
     timed "$name.high" "$bin" convert "$model" -o "$OUT/$name.high.obj" --resolution "$HIGH_RES" --report "$OUT/$name.high.json" -q
