@@ -2,6 +2,7 @@
 // Exit codes: 0 done, 2 bad input or usage (message names the file and the problem), 1 internal failure.
 #include "simready/error.hpp"
 #include "simready/io/read_mesh.hpp"
+#include "simready/io/textures.hpp"
 #include "simready/io/write_mesh.hpp"
 #include "simready/mesh/inspect.hpp"
 #include "simready/pipeline/check.hpp"
@@ -127,6 +128,7 @@ int run_convert(ConvertArgs& args) {
   if (args.max_memory_gib > 0) o.max_memory_bytes = static_cast<std::size_t>(args.max_memory_gib * double(std::size_t(1) << 30));
 
   if (!args.report_dir.empty()) report::prepare_report_dir(args.report_dir);
+  if (!o.texture.empty() && !image_size(o.texture)) throw InputError(o.texture, "not a readable PNG or JPEG image");
   const Mesh source = read_input(args.input);
   ProgressBar bar(!args.quiet && ::isatty(2));
   o.progress = [&](const std::string& stage, const std::string& part, double f) { bar.update(stage, part, f); };
@@ -143,6 +145,7 @@ int run_convert(ConvertArgs& args) {
     report::VisualReportOptions vo;
     vo.input = args.input;
     vo.output = args.output;
+    vo.texture = o.texture;
     const int images = report::write_visual_report(args.report_dir, source, result, vo);
     std::cerr << "simready: visual report " << (std::filesystem::path(args.report_dir) / "index.html").string() << " (" << images
               << " images)\n";
@@ -464,6 +467,8 @@ int main(int argc, char** argv) {
                       "UV transfer: cut (along the seams, default), island (island labelling), nearest (proximity "
                       "baseline) or none")
       ->check(CLI::IsMember({"cut", "island", "nearest", "none"}));
+  convert->add_option("--texture", o.texture, "The texture image of a model whose materials name none (shown in the "
+                      "visual report; its size counts for the UV error figures)");
   convert->add_option("--texture-size", o.texture_size, "Texels per UV unit for the UV error figures (default: the "
                       "material's texture, else 1024)")->check(CLI::PositiveNumber);
   convert->add_flag("--uv-compare", o.compare_uv_modes, "Also measure the nearest and island baselines on the same "

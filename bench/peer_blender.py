@@ -5,7 +5,8 @@
 #
 #   blender -b --factory-startup --python bench/peer_blender.py -- IN OUT.obj [RESOLUTION]
 #
-# Prints one line "PEER_JSON {...}" with the seconds per step. Exit 3: a format Blender cannot read.
+# Prints one line "PEER_JSON {...}" with the seconds per step. Exit 3: a format Blender cannot read;
+# 4: Blender imported no mesh (its glTF importer fails on Debian 12's NumPy).
 import json
 import os
 import sys
@@ -29,12 +30,39 @@ elif ext == ".ply":
     bpy.ops.import_mesh.ply(filepath=source_path)
 elif ext == ".stl":
     bpy.ops.import_mesh.stl(filepath=source_path)
+elif ext == ".off":
+    # Blender has no OFF importer: the polygons go in through the Python API, with the OBJ
+    # importer's axis change (Y up in the file, Z up in Blender) so that the export undoes it.
+    with open(source_path) as f:
+        words = [w for line in f for w in line.split("#")[0].split()]
+    if words[0].upper().endswith("OFF"):
+        words = words[1:]
+    nv, nf = int(words[0]), int(words[1])
+    at = 3
+    verts = []
+    for _ in range(nv):
+        x, y, z = (float(w) for w in words[at:at + 3])
+        verts.append((x, -z, y))
+        at += 3
+    polys = []
+    for _ in range(nf):
+        n = int(words[at])
+        polys.append([int(w) for w in words[at + 1:at + 1 + n]])
+        at += 1 + n
+    mesh = bpy.data.meshes.new(os.path.splitext(os.path.basename(source_path))[0])
+    mesh.from_pydata(verts, [], polys)
+    mesh.validate()
+    bpy.context.scene.collection.objects.link(bpy.data.objects.new(mesh.name, mesh))
 else:
     print("peer_blender: Blender 3.4 reads no %s files" % ext, file=sys.stderr)
     sys.exit(3)
 import_seconds = time.time() - t0
 
 sources = [o for o in bpy.context.scene.objects if o.type == "MESH" and len(o.data.polygons) > 0]
+if not sources:
+    # Debian's Blender 3.4 glTF importer fails with Debian 12's NumPy (np.bool), for one.
+    print("peer_blender: Blender imported no mesh from %s" % source_path, file=sys.stderr)
+    sys.exit(4)
 remesh_seconds = transfer_seconds = 0.0
 parts = []
 results = []

@@ -75,13 +75,13 @@ for model in $MODELS; do
       echo "   CGAL alpha wrap: exit $? (timeout ${PEER_TIMEOUT}s = 124)"
     fi
     if command -v blender > /dev/null; then
-      if timed "$name.blender" timeout "$PEER_TIMEOUT" blender -b --factory-startup --python bench/peer_blender.py -- \
+      if timed "$name.blender" timeout "$PEER_TIMEOUT" blender -b --factory-startup --python-exit-code 1 --python bench/peer_blender.py -- \
           "$model" "$OUT/$name.blender.obj"; then
         grep '^PEER_JSON ' "$OUT/$name.blender.log" | sed 's/^PEER_JSON //' > "$OUT/$name.blender.json"
         "$bin" check "$OUT/$name.blender.obj" --source "$model" --report "$OUT/$name.blender.check.json" > "$OUT/$name.blender.check.log" 2>&1
         echo "   Blender: checked (exit $?)"
       else
-        echo "   Blender: exit $? (3: a format Blender cannot read)"
+        echo "   Blender: exit $? (3: a format Blender cannot read, 4: no mesh imported)"
       fi
     fi
   fi

@@ -165,6 +165,9 @@ fits = {
     "peak_memory_vs_resolution": fit([r["res"] for r in res_rows], [r["peak_mib"] for r in res_rows]),
     "seconds_vs_input_triangles": fit([r["input_triangles"] for r in input_rows], [r["seconds"] for r in input_rows]),
     "peak_memory_vs_input_triangles": fit([r["input_triangles"] for r in input_rows], [r["peak_mib"] for r in input_rows]),
+    # Between the two largest inputs, where the fixed costs no longer hide the growth.
+    "seconds_vs_input_triangles_largest": fit([r["input_triangles"] for r in input_rows[-2:]], [r["seconds"] for r in input_rows[-2:]]),
+    "peak_memory_vs_input_triangles_largest": fit([r["input_triangles"] for r in input_rows[-2:]], [r["peak_mib"] for r in input_rows[-2:]]),
 }
 
 machine = {}
@@ -269,7 +272,9 @@ lines += ["", "## Peers on the same input, measured by `simready check`", "",
           "Blender: voxel remesh at the same voxel size + Data Transfer of UVs, nearest face interpolated (`bench/peer_blender.py`). "
           "Time: wall clock of the whole run (s), and of the algorithm alone (alg s: simready's conversion without its distance "
           "measurement; Blender's remesh + transfer without start-up and file I/O; CGAL's wrap + remesh). "
-          "Ratios are peer / simready (time on the algorithm alone).", "",
+          "Ratios are peer / simready (time on the algorithm alone). \"exit N\": the tool failed on that input (its log is in the "
+          "raw runs; Debian's Blender 3.4 reads no OFF, which `peer_blender.py` loads itself, and its glTF importer fails on "
+          "Debian 12's NumPy).", "",
           "| model | tool | ready | SI pairs | between parts | TetGen | dist max % | min angle | UV p99 | UV broken % | s | alg s | time ratio | dist ratio | broken ratio |",
           "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
 for m in models:
@@ -309,8 +314,10 @@ if input_rows:
     lines += ["| subdivisions | input tris | output tris | s | peak MiB |", "|---|---|---|---|---|"]
     lines += ["| %d | %d | %s | %s | %s |" % (r["input"], r["input_triangles"], r["output_triangles"], f(r["seconds"], "{:.1f}"), f(r["peak_mib"], "{:.0f}"))
               for r in input_rows]
-    lines += ["", "Time grows as input^%s, peak memory as input^%s at a fixed resolution." % (
-        f(fits["seconds_vs_input_triangles"]), f(fits["peak_memory_vs_input_triangles"])), ""]
+    lines += ["", "Time grows as input^%s, peak memory as input^%s at a fixed resolution and edge length; between the two "
+              "largest inputs, where the fixed costs no longer hide it, as input^%s and input^%s." % (
+        f(fits["seconds_vs_input_triangles"]), f(fits["peak_memory_vs_input_triangles"]),
+        f(fits["seconds_vs_input_triangles_largest"]), f(fits["peak_memory_vs_input_triangles_largest"])), ""]
 for p in plots:
     lines.append("![%s](%s)" % (p, p))
 with open(os.path.join(RESULTS, "summary.md"), "w") as out:
@@ -352,8 +359,9 @@ readme += ["", "Simulation ready: simready %d of %d models, Blender %d, CGAL %d.
     ready_count["simready"], len(models), ready_count["blender"], ready_count["cgal"])]
 if fits["seconds_vs_resolution"] is not None:
     readme.append("Scaling on spot: time grows as resolution^%s and peak memory as resolution^%s; at a fixed resolution, "
-                  "time grows as input^%s." % (f(fits["seconds_vs_resolution"]), f(fits["peak_memory_vs_resolution"]),
-                                               f(fits["seconds_vs_input_triangles"])))
+                  "time grows as input^%s (input^%s between the two largest inputs)." % (
+                      f(fits["seconds_vs_resolution"]), f(fits["peak_memory_vs_resolution"]),
+                      f(fits["seconds_vs_input_triangles"]), f(fits["seconds_vs_input_triangles_largest"])))
 section = "\n".join(readme) + "\n"
 with open(os.path.join(RESULTS, "readme_section.md"), "w") as out:
     out.write(section)

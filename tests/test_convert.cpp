@@ -187,3 +187,20 @@ TEST(ConvertCleanModel, SpotAndBobStayWithinATenthOfAnEdgeOfTheSource) {
     EXPECT_LT(d["fraction_beyond_threshold"].get<double>(), 0.001);  // no surface lost or invented
   }
 }
+
+// The 184k-triangle heart: its thin walls made the remesh of sub04 fold through itself (4 pairs),
+// and the whole part fell back to the raw isosurface (869k triangles, angles down to 0.02
+// degrees). Remeshing finer only around the folds must give every part a remeshed surface.
+TEST(ConvertHeart, ThinWallsAreRemeshedFinerLocallyNotLeftAsTheIsosurface) {
+  SIMREADY_REQUIRE_MODEL(path, "anatomical_nouv/chai3d_heart_CONVERTED_from3ds.obj");
+  const nlohmann::json j = convert_model(path, stage1_only());
+  expect_simulation_ready(j);
+  std::size_t triangles = 0;
+  for (const auto& p : j["parts"]) {
+    SCOPED_TRACE(p["name"].get<std::string>());
+    EXPECT_FALSE(p["remesh"].contains("fallback")) << p["remesh"].dump();
+    EXPECT_GT(p["quality"]["min_angle_degrees"].get<double>(), 0.5);
+    triangles += p["verification"]["triangles"].get<std::size_t>();
+  }
+  EXPECT_LT(triangles, 300000u);  // the source has 184k; the raw isosurface alone had 869k
+}

@@ -199,4 +199,36 @@ TEST(VisualReport, UnwritableReportDirIsABadInputBeforeAnyWork) {
   EXPECT_EQ(r.exit_code, 2) << r.err;
   EXPECT_NE(r.err.find("plain-file/report"), std::string::npos) << r.err;
   EXPECT_FALSE(fs::exists(out));
+  // A --texture that is not an image is named, before any work.
+  const auto t = run_cli("convert '" + kExample + "' -o '" + out + "' --texture '" + file + "' -q");
+  EXPECT_EQ(t.exit_code, 2) << t.err;
+  EXPECT_NE(t.err.find("plain-file"), std::string::npos) << t.err;
+  EXPECT_FALSE(fs::exists(out));
+}
+
+/// A model whose materials name no texture, with --texture: the report shows that image.
+TEST(VisualReport, TextureOptionIsShownWhereTheMaterialsNameNone) {
+  const fs::path dir = scratch_dir();
+  // The example without its material library: no texture of its own.
+  std::string obj = read_text(kExample);
+  const std::size_t at = obj.find("mtllib");
+  ASSERT_NE(at, std::string::npos);
+  obj.erase(at, obj.find('\n', at) - at);
+  const std::string input = simready::test::write_text(dir / "bare.obj", obj);
+  const Mesh source = io::read_mesh(input);
+  pipeline::ConvertOptions o;
+  o.resolution = 64;
+  const pipeline::ConvertResult result = pipeline::convert(source, o);
+  VisualReportOptions vo;
+  vo.texture = std::string(SIMREADY_EXAMPLES_DIR) + "/capsules_checker.png";
+  write_visual_report((dir / "with").string(), source, result, vo);
+  write_visual_report((dir / "without").string(), source, result, {});
+  EXPECT_NE(read_text(dir / "with" / "index.html").find("--texture"), std::string::npos);
+  // The example's checker is blue and yellow; the built-in one is neither.
+  const auto bluish = [](const Image& im) {
+    return count_pixels(im, [](Rgb c) { return c.b > 2 * c.r + 20 && c.b > 2 * c.g + 20; });
+  };
+  const std::size_t with = bluish(read_image((dir / "with/images/p0_output_front.png").string()));
+  const std::size_t without = bluish(read_image((dir / "without/images/p0_output_front.png").string()));
+  EXPECT_GT(with, 10 * without + 100) << with << " vs " << without;
 }

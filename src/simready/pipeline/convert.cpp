@@ -54,6 +54,9 @@ struct Part {
   sdf::TriangleSoup result;
   std::unique_ptr<TriangleBVH> iso_tree, source_tree;
   std::unique_ptr<TriangleBVH> contact_tree;  ///< isosurfaces of the parts next to this one
+  /// Triangles of earlier remeshes that intersected each other: remeshed finer around them.
+  sdf::TriangleSoup trouble;
+  std::unique_ptr<TriangleBVH> trouble_tree;
   std::vector<double> sizing;                 ///< adaptive: target length per isosurface point
   double remesh_scale = 1, contact_scale = 1;  ///< of the last remesh, which the UV cut repeats
   bool remeshed = false;                       ///< false: the isosurface was kept as it is
@@ -230,6 +233,15 @@ RemeshSetup remesh_setup(Part& part, const ConvertOptions& options, double scale
       if (h.triangle != kNone)
         length = std::min(length, contact_length + op->gradation * std::max(0.0, std::sqrt(h.squared_distance) - clearance));
     }
+    if (part.trouble_tree) {
+      // Fine where an earlier remesh folded through itself (walls closer than the edge length),
+      // growing with the gradation away from it.
+      const double fine = part.voxel_size;
+      if (fine < length) {
+        const TriangleBVH::Hit h = part.trouble_tree->closest_point(x, (length - fine) / op->gradation);
+        if (h.triangle != kNone) length = std::min(length, fine + op->gradation * std::sqrt(h.squared_distance));
+      }
+    }
     return length;
   };
   RemeshSetup setup;
@@ -282,7 +294,7 @@ bool verify_part(Part& part, bool run_tetgen, double* tetgen_seconds) {
 }
 
 /// Texels per UV unit for a part: --texture-size when given, else the size of the diffuse texture
-/// of the part's material when it can be read, else 1024.
+/// of the part's material when it can be read, else that of --texture, else 1024.
 std::array<double, 2> texture_size(const Part& part, const ConvertOptions& options, const Mesh& source,
                                    const std::map<std::string, std::string>& textures) {
   if (options.texture_size > 0) return {options.texture_size, options.texture_size};
@@ -291,6 +303,8 @@ std::array<double, 2> texture_size(const Part& part, const ConvertOptions& optio
     if (it != textures.end())
       if (const auto size = image_size(it->second)) return {double((*size)[0]), double((*size)[1])};
   }
+  if (!options.texture.empty())
+    if (const auto size = image_size(options.texture)) return {double((*size)[0]), double((*size)[1])};
   return {1024, 1024};
 }
 
@@ -703,10 +717,40 @@ ConvertResult convert(const Mesh& source, const ConvertOptions& options) {
     Part& part = *kept[i];
     progress("remesh", part.name, double(i) / kept.size());
     bool ok = process(part, 1.0, 1.0);
+    for (int round = 1; !ok && round <= 2; ++round) {
+      // A few triangles folded through each other: remesh finer around them only.
+      const auto pairs = intersecting_triangle_pairs(part.result.points, part.result.triangles);
+      if (pairs.empty()) break;
+      for (const auto& [a, b] : pairs)
+        for (Index t : {a, b}) {
+          const Index base = static_cast<Index>(part.trouble.points.size());
+          for (Index q : part.result.triangles[t]) part.trouble.points.push_back(part.result.points[q]);
+          part.trouble.triangles.push_back({base, base + 1, base + 2});
+        }
+      part.trouble_tree = std::make_unique<TriangleBVH>(part.trouble.points, part.trouble.triangles);
+      part.warnings.push_back(fmt::format("remeshed again, finer around {} self-intersecting triangle pairs", pairs.size()));
+      ok = process(part, 1.0, 1.0);
+      part.report["remesh"]["refined_around_self_intersections"] = round;
+    }
     if (!ok) {
       part.warnings.push_back("remeshed again at half the edge length: the first result was not simulation ready (" +
                               part.failures.front() + ")");
       ok = process(part, 0.5, 0.5);
+    }
+    if (!ok && options.project_onto_source) {
+      // Where two sheets of the source run closer than the edge length (thin walls), projecting
+      // onto the source can fold the remesh through itself; the isosurface is free of that.
+      part.warnings.push_back("remeshed onto the isosurface instead of the source: the finer result was not simulation "
+                              "ready (" + part.failures.front() + ")");
+      ConvertOptions onto_isosurface = options;
+      onto_isosurface.project_onto_source = false;
+      auto t_part = Clock::now();
+      part.result = remesh_part(part, onto_isosurface, 0.5, 0.5);
+      remesh_seconds += seconds_since(t_part);
+      t_part = Clock::now();
+      ok = verify_part(part, options.run_tetgen, &tetgen_seconds);
+      verify_seconds += seconds_since(t_part);
+      part.report["remesh"]["fallback"] = "onto the isosurface";
     }
     if (!ok) {
       // Last resort: the isosurface itself, closed and free of self-intersections by construction,

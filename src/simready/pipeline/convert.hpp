@@ -53,6 +53,7 @@ struct ConvertOptions {
   bool run_tetgen = true;
   std::string uv_transfer = "cut";  ///< cut, island, nearest or none (stage 2)
   double texture_size = 0;           ///< texels per UV unit for the fidelity figures; 0: the texture's, else 1024
+  std::string texture;               ///< image for parts whose material names no texture (--texture): its size counts
   bool compare_uv_modes = false;     ///< also measure nearest and island on the stage 1 surface (report uv.comparison)
   bool texture_clamps = false;       ///< UV errors without forgiving whole texture repeats (see UVFidelityOptions)
   double snap_ratio = 0.2;           ///< cut: snap instead of split closer than this fraction of an edge

@@ -84,7 +84,14 @@ PartView extract(const Mesh& mesh, Index part) {
 /// The texture of every material: the model's own where its image decodes, else the checker.
 class Textures {
  public:
-  Textures(const Mesh& source) : checker_(checker_texture()) {
+  /// \p fallback: an image for every material without a readable texture of its own (a model
+  /// shipped with its texture but no material library); empty: the checker.
+  Textures(const Mesh& source, const std::string& fallback) : checker_(checker_texture()), has_fallback_(!fallback.empty()) {
+    if (!fallback.empty()) {
+      checker_ = read_image(fallback);
+      notes_.push_back(fmt::format("--texture {} ({}x{}) for every material without a texture of its own", fallback,
+                                   checker_.width, checker_.height));
+    }
     std::map<std::string, std::shared_ptr<Image>> loaded;
     const std::map<std::string, std::string> paths = diffuse_textures(source);
     for (const std::string& name : source.material_names) {
@@ -97,16 +104,17 @@ class Textures {
             slot = std::make_shared<Image>(read_image(it->second));
             notes_.push_back(fmt::format("material '{}': texture {} ({}x{})", name, it->second, slot->width, slot->height));
           } catch (const InputError& e) {
-            notes_.push_back(fmt::format("material '{}': {}; the checker is shown instead", name, e.what()));
+            notes_.push_back(fmt::format("material '{}': {}; {} is shown instead", name, e.what(), fallback_name()));
           }
         }
         image = slot;
       }
-      if (!image && it == paths.end()) notes_.push_back(fmt::format("material '{}': no texture, the checker is shown", name));
+      if (!image && it == paths.end()) notes_.push_back(fmt::format("material '{}': no texture, {} is shown", name, fallback_name()));
       by_material_.push_back(image);
     }
-    if (source.material_names.empty()) notes_.push_back("no materials: the checker texture is shown");
+    if (source.material_names.empty()) notes_.push_back("no materials: " + fallback_name() + " is shown");
   }
+  std::string fallback_name() const { return has_fallback_ ? "the --texture image" : "the checker texture"; }
   const Image& of(Index material) const {
     if (material != kNone && material < by_material_.size() && by_material_[material]) return *by_material_[material];
     return checker_;
@@ -124,7 +132,8 @@ class Textures {
   const std::vector<std::string>& notes() const { return notes_; }
 
  private:
-  Image checker_;
+  Image checker_;  ///< or the --texture image
+  bool has_fallback_ = false;
   std::vector<std::shared_ptr<Image>> by_material_;
   std::vector<std::string> notes_;
 };
@@ -357,7 +366,7 @@ int write_visual_report(const std::string& dir, const Mesh& source, const pipeli
   const Mesh& out = result.output;
   const pipeline::OutputFigures& fig = result.figures;
   const Mesh tri_source = triangulate(source);
-  const Textures textures(source);
+  const Textures textures(source, options.texture);
   const Renderer renderer{options.view_size, std::max(1, options.supersampling)};
   const nlohmann::json& report = result.report;
   const double diagonal = bounding_box(source).diagonal().norm();

@@ -17,6 +17,7 @@ struct VisualReportOptions {
   int supersampling = 2;  ///< rendered at this multiple, then box-filtered down
   std::string input;      ///< shown in the title
   std::string output;     ///< shown in the title
+  std::string texture;    ///< image for materials without a texture of their own (else a checker)
 };
 
 /// Creates \p dir when missing and checks that a file can be written into it, so a bad
