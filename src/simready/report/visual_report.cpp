@@ -3,6 +3,7 @@
 #include "simready/error.hpp"
 #include "simready/io/textures.hpp"
 #include "simready/io/write_mesh.hpp"
+#include "simready/io/xml_escape.hpp"
 #include "simready/mesh/triangulate.hpp"
 #include "simready/report/image.hpp"
 #include "simready/report/render.hpp"
@@ -232,20 +233,6 @@ Image uv_layout(const PartView& v, const Image& texture, int size, int ss, const
   return downsample(image, ss);
 }
 
-std::string escape(const std::string& s) {
-  std::string out;
-  for (char c : s) {
-    switch (c) {
-      case '&': out += "&amp;"; break;
-      case '<': out += "&lt;"; break;
-      case '>': out += "&gt;"; break;
-      case '"': out += "&quot;"; break;
-      default: out += c;
-    }
-  }
-  return out;
-}
-
 /// j at a path of keys, or nullopt when a key is missing or the value is not a number.
 std::optional<double> number(const nlohmann::json& j, std::initializer_list<const char*> path) {
   const nlohmann::json* at = &j;
@@ -306,13 +293,13 @@ std::string figures_row(const std::string& name, const nlohmann::json& j, std::o
   return fmt::format(
       "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td>"
       "<td>{}</td><td>{}</td><td>{}</td></tr>\n",
-      escape(name),
+      io::xml_escape(name),
       ready ? (*ready ? "<span class=\"ok\">yes</span>" : "<span class=\"bad\">NO</span>") : "&ndash;",
       cell(triangles ? triangles : number(j, {"triangles"}), "{:.0f}"),
       cell(number(j, {"quality", "min_angle_degrees"}), "{:.1f}"),
       cell(number(j, {"quality", "fraction_angles_at_least_25_degrees"}), "{:.2f}", 100),
       cell(number(d, {"result_to_source", "max_fraction_of_bbox_diagonal"}), "{:.3f}", 100),
-      cell(number(d, {"result_to_source", "rsd_max"}), "{:.3f}"), escape(mode),
+      cell(number(d, {"result_to_source", "rsd_max"}), "{:.3f}"), io::xml_escape(mode),
       cell(number(fid, {"transferred", "texels", "p99"}), "{:.2f}"), cell(number(fid, {"transferred", "texels", "max"}), "{:.1f}"),
       cell(number(fid, {"transferred", "broken_faces_percent"}), "{:.2f}"),
       cell(number(fid, {"transferred", "density_ratio", "inside_percent"}), "{:.2f}"),
@@ -390,10 +377,10 @@ int write_visual_report(const std::string& dir, const Mesh& source, const pipeli
   char date[64];
   std::strftime(date, sizeof date, "%Y-%m-%d %H:%M UTC", std::gmtime(&now));
   const std::optional<double> total_ready = number(report, {"total", "simulation_ready"});
-  html << "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>simready report: " << escape(options.input)
+  html << "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>simready report: " << io::xml_escape(options.input)
        << "</title>\n<style>" << kStyle << "</style></head>\n<body>\n";
-  html << "<h1>simready report: " << escape(options.input) << "</h1>\n";
-  html << fmt::format("<p>Output <code>{}</code>, made {} by simready {}. Result: {}.</p>\n", escape(options.output), date,
+  html << "<h1>simready report: " << io::xml_escape(options.input) << "</h1>\n";
+  html << fmt::format("<p>Output <code>{}</code>, made {} by simready {}. Result: {}.</p>\n", io::xml_escape(options.output), date,
                       SIMREADY_VERSION,
                       total_ready && *total_ready ? "<span class=\"ok\">every part simulation ready</span>"
                                                   : "<span class=\"bad\">NOT simulation ready</span>");
@@ -410,11 +397,11 @@ int write_visual_report(const std::string& dir, const Mesh& source, const pipeli
   for (const char* key : {"failures", "warnings"})
     if (report.contains(key) && !report[key].empty()) {
       html << "<h3>" << key << "</h3><ul>\n";
-      for (const nlohmann::json& w : report[key]) html << "<li>" << escape(w.get<std::string>()) << "</li>\n";
+      for (const nlohmann::json& w : report[key]) html << "<li>" << io::xml_escape(w.get<std::string>()) << "</li>\n";
       html << "</ul>\n";
     }
   html << "<h3>textures</h3><ul>\n";
-  for (const std::string& n : textures.notes()) html << "<li>" << escape(n) << "</li>\n";
+  for (const std::string& n : textures.notes()) html << "<li>" << io::xml_escape(n) << "</li>\n";
   html << "</ul>\n";
 
   const std::string error_legend =
@@ -436,7 +423,7 @@ int write_visual_report(const std::string& dir, const Mesh& source, const pipeli
       if (tri_source.part_names[s] == name) source_part = s;
     const PartView before = extract(tri_source, source_part);
     const nlohmann::json* pj = part_report(report, name);
-    html << fmt::format("<h2>part {}: {}</h2>\n", escape(name), status(pj));
+    html << fmt::format("<h2>part {}: {}</h2>\n", io::xml_escape(name), status(pj));
     const std::string tag = fmt::format("p{}", p);
     html << "<div class=\"grid\">\n";
     for (int k = 0; k < 2; ++k) {

@@ -3,6 +3,7 @@
 #include "simready/error.hpp"
 #include "simready/io/read_mesh.hpp"
 #include "simready/io/write_mesh.hpp"
+#include "simready/io/xml_escape.hpp"
 
 #include <fmt/format.h>
 
@@ -73,22 +74,8 @@ std::vector<std::string> unescape_names(const std::string& text) {
   return names;
 }
 
-std::string xml_escape(const std::string& s) {
-  std::string out;
-  for (char c : s) {
-    switch (c) {
-      case '&': out += "&amp;"; break;
-      case '<': out += "&lt;"; break;
-      case '>': out += "&gt;"; break;
-      case '"': out += "&quot;"; break;
-      default: out += c;
-    }
-  }
-  return out;
-}
-
 void write_field(std::ostream& out, const Field& f) {
-  out << "        <DataArray type=\"Float64\" Name=\"" << xml_escape(f.name) << "\" NumberOfComponents=\"" << f.components
+  out << "        <DataArray type=\"Float64\" Name=\"" << io::xml_escape(f.name) << "\" NumberOfComponents=\"" << f.components
       << "\" format=\"binary\">\n"
       << vtk_binary(f.values) << "\n        </DataArray>\n";
 }
@@ -294,7 +281,7 @@ void write_pvd(const std::string& path, const std::vector<std::pair<double, std:
     out << std::setprecision(10);
     out << "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\">\n  <Collection>\n";
     for (const auto& [time, file] : frames)
-      out << "    <DataSet timestep=\"" << time << "\" group=\"\" part=\"0\" file=\"" << xml_escape(file) << "\"/>\n";
+      out << "    <DataSet timestep=\"" << time << "\" group=\"\" part=\"0\" file=\"" << io::xml_escape(file) << "\"/>\n";
     out << "  </Collection>\n</VTKFile>\n";
   });
 }
