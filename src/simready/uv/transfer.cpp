@@ -413,8 +413,9 @@ UVSurface cut_along_seams(const SourceAtlas& atlas, const std::vector<Vec3>& poi
       const Labels &la = label[e.a], &lb = label[e.b];
       Decision& d = decision[i];
       if (intersects(la, lb)) {
-        // Two seam vertices joined by a chord: the chord itself may run through a third chart.
-        if (la.size() > 1 && lb.size() > 1) {
+        // Ends that share a chart: the edge itself may still run through another chart (a chord
+        // between seam vertices, or an edge that reaches past a junction into a third chart).
+        {
           const Vec3 mid = 0.5 * (pa + pb);
           const Index c = chart_at(mid, n);
           if (!std::binary_search(la.begin(), la.end(), c) || !std::binary_search(lb.begin(), lb.end(), c)) {
