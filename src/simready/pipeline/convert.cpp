@@ -702,9 +702,9 @@ ConvertResult convert(const Mesh& source, const ConvertOptions& options) {
 
   // --- remesh and verify; a part that fails is remeshed finer -----------------------------------
   double remesh_seconds = 0, verify_seconds = 0, tetgen_seconds = 0;
-  auto process = [&](Part& part, double scale, double contact_scale) {
+  auto process = [&](Part& part, double scale, double contact_scale, const ConvertOptions& with) {
     auto t_part = Clock::now();
-    part.result = remesh_part(part, options, scale, contact_scale);
+    part.result = remesh_part(part, with, scale, contact_scale);
     const double remesh_time = seconds_since(t_part);
     remesh_seconds += remesh_time;
     part.report["timings"]["remesh"] = remesh_time;
@@ -716,7 +716,7 @@ ConvertResult convert(const Mesh& source, const ConvertOptions& options) {
   for (std::size_t i = 0; i < kept.size(); ++i) {
     Part& part = *kept[i];
     progress("remesh", part.name, double(i) / kept.size());
-    bool ok = process(part, 1.0, 1.0);
+    bool ok = process(part, 1.0, 1.0, options);
     for (int round = 1; !ok && round <= 2; ++round) {
       // A few triangles folded through each other: remesh finer around them only.
       const auto pairs = intersecting_triangle_pairs(part.result.points, part.result.triangles);
@@ -729,13 +729,13 @@ ConvertResult convert(const Mesh& source, const ConvertOptions& options) {
         }
       part.trouble_tree = std::make_unique<TriangleBVH>(part.trouble.points, part.trouble.triangles);
       part.warnings.push_back(fmt::format("remeshed again, finer around {} self-intersecting triangle pairs", pairs.size()));
-      ok = process(part, 1.0, 1.0);
+      ok = process(part, 1.0, 1.0, options);
       part.report["remesh"]["refined_around_self_intersections"] = round;
     }
     if (!ok) {
       part.warnings.push_back("remeshed again at half the edge length: the first result was not simulation ready (" +
                               part.failures.front() + ")");
-      ok = process(part, 0.5, 0.5);
+      ok = process(part, 0.5, 0.5, options);
     }
     if (!ok && options.project_onto_source) {
       // Where two sheets of the source run closer than the edge length (thin walls), projecting
@@ -744,12 +744,7 @@ ConvertResult convert(const Mesh& source, const ConvertOptions& options) {
                               "ready (" + part.failures.front() + ")");
       ConvertOptions onto_isosurface = options;
       onto_isosurface.project_onto_source = false;
-      auto t_part = Clock::now();
-      part.result = remesh_part(part, onto_isosurface, 0.5, 0.5);
-      remesh_seconds += seconds_since(t_part);
-      t_part = Clock::now();
-      ok = verify_part(part, options.run_tetgen, &tetgen_seconds);
-      verify_seconds += seconds_since(t_part);
+      ok = process(part, 0.5, 0.5, onto_isosurface);
       part.report["remesh"]["fallback"] = "onto the isosurface";
     }
     if (!ok) {
@@ -796,7 +791,7 @@ ConvertResult convert(const Mesh& source, const ConvertOptions& options) {
     for (std::size_t i = 0; i < kept.size(); ++i) {
       if (cross_pairs[i] == 0) continue;
       kept[i]->warnings.push_back("remeshed again, finer where it meets another part");
-      process(*kept[i], 1.0, std::pow(0.5, round));
+      process(*kept[i], 1.0, std::pow(0.5, round), options);
     }
     between = cross_part_pairs(cross_pairs, touching);
   }
@@ -879,8 +874,6 @@ ConvertResult convert(const Mesh& source, const ConvertOptions& options) {
     std::vector<std::vector<Index>> uv_of_point(p->uv ? p->result.points.size() : 0);  // the part's vt per point
     out.points.insert(out.points.end(), p->result.points.begin(), p->result.points.end());
     OutputFigures& fig = result.figures;
-    fig.part_texels.push_back(p->uv_fidelity ? std::array<double, 2>{p->uv_fidelity->texture_width, p->uv_fidelity->texture_height}
-                                             : std::array<double, 2>{0.0, 0.0});
     for (const Vec3& x : p->result.points)
       fig.point_distance.push_back(static_cast<float>(std::sqrt(p->source_tree->closest_point(x).squared_distance)));
     for (std::size_t f = 0; f < p->result.triangles.size(); ++f) {

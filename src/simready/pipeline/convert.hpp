@@ -10,7 +10,6 @@
 
 #include <nlohmann/json.hpp>
 
-#include <array>
 #include <functional>
 #include <string>
 #include <vector>
@@ -69,7 +68,6 @@ struct OutputFigures {
   std::vector<float> face_density_ratio;  ///< UV density against the host's; NaN: undefined
   std::vector<char> face_created;         ///< on surface stage 1 created (no source UVs there)
   std::vector<float> point_distance;      ///< distance to the part's source surface
-  std::vector<std::array<double, 2>> part_texels;  ///< per output part: texels per UV unit (u, v)
 };
 
 struct ConvertResult {
