@@ -176,15 +176,19 @@ INSTANTIATE_TEST_SUITE_P(Data, ConvertCleanModel,
                                            "anatomical_uv/makehuman_body_only_EXTRACTED.obj"),
                          [](const auto& info) { return ::simready::test::test_name_from_path(info.param); });
 
-TEST(ConvertCleanModel, SpotAndBobStayWithinATenthOfAnEdgeOfTheSource) {
-  // The paper's RSD (distance / source edge length) on the two clean UV models.
+TEST(ConvertCleanModel, SpotAndBobStayWithinATenthOfAnEdgeAndAThousandthOfTheDiagonal) {
+  // The paper's RSD (distance / source edge length) and issue 3's 0.1% of the bounding box
+  // diagonal on the two clean UV models: their horns, ears and handles curve more than the
+  // isosurface's sizing sees, so this holds only with the refinement against the source.
   for (const char* name : {"classic_uv/spot_triangulated.obj", "classic_uv/bob_tri.obj"}) {
     SIMREADY_REQUIRE_MODEL(path, name);
     SCOPED_TRACE(path);
     const nlohmann::json j = convert_model(path, stage1_only());
     const auto& d = j["parts"][0]["distance_to_source"]["result_to_source"];
     EXPECT_LE(d["rsd_max"].get<double>(), 0.10);
+    EXPECT_LE(d["max_fraction_of_bbox_diagonal"].get<double>(), 0.001);
     EXPECT_LT(d["fraction_beyond_threshold"].get<double>(), 0.001);  // no surface lost or invented
+    EXPECT_GE(j["parts"][0]["remesh"]["refined_off_source"]["rounds_kept"].get<int>(), 1);
   }
 }
 

@@ -3,6 +3,7 @@
 #include "simready/io/read_mesh.hpp"
 #include "simready/io/textures.hpp"
 #include "simready/mesh/triangulate.hpp"
+#include "simready/metrics/uv_fidelity.hpp"
 #include "simready/pipeline/convert.hpp"
 #include "simready/uv/source_atlas.hpp"
 #include "simready/uv/transfer.hpp"
@@ -114,6 +115,56 @@ TEST(SourceAtlas, CutSplitsEveryTriangleThatStraddlesACubeEdge) {
     for (int k = 1; k < 3; ++k) straddles = straddles || atlas.chart(atlas.locate(nearest.points[t[k]]).triangle) != c0;
     EXPECT_TRUE(straddles);
   }
+}
+
+TEST(SourceAtlas, CutFindsAChartInsideATriangleWhoseCornersShareAnother) {
+  // A unit square in z = 0 as a 10 x 10 grid of quads, chart A, except the nine quads of
+  // [0.6, 0.9] x [0.1, 0.4], their own island B elsewhere in the atlas. The target: two triangles
+  // over the square. Every corner and every edge midpoint of the target lies in A; B lies inside
+  // the triangle (0,0) (1,0) (1,1), around its centroid, touching none of its edges.
+  Mesh m;
+  m.part_names = {"square"};
+  for (int j = 0; j <= 10; ++j)
+    for (int i = 0; i <= 10; ++i) m.points.emplace_back(0.1 * i, 0.1 * j, 0.0);
+  for (int j = 0; j < 10; ++j)
+    for (int i = 0; i < 10; ++i) {
+      const Index q[4] = {Index(11 * j + i), Index(11 * j + i + 1), Index(11 * (j + 1) + i + 1), Index(11 * (j + 1) + i)};
+      const bool island = j >= 1 && j <= 3 && i >= 6 && i <= 8;
+      Index uv[4];
+      for (int k = 0; k < 4; ++k) {
+        const Vec3& x = m.points[q[k]];
+        uv[k] = static_cast<Index>(m.uvs.size());
+        m.uvs.emplace_back(island ? Vec2(0.5 * x[0] + 0.5, 0.5 * x[1] + 0.5) : Vec2(0.4 * x[0], 0.4 * x[1]));
+      }
+      m.add_face(q, uv, 4, 0, kNone);
+    }
+  const uv::SourceAtlas atlas(triangulate(m), {});
+  const std::vector<Vec3> points = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}};
+  const std::vector<Triangle> triangles = {{0, 1, 2}, {0, 2, 3}};
+  uv::TransferOptions o;
+  o.created_distance = 0.5;
+  o.min_edge_length = 1e-3;
+  const uv::UVSurface cut = uv::cut_along_seams(atlas, points, triangles, o);
+  // B is found and carried by triangles of its own, most of its area (without the probes of
+  // the cut, none: the two triangles stay whole, in A). Known limit: where B's border turns
+  // inside a target triangle (its four corners) that triangle cuts the corner off.
+  const Index chart_b = atlas.chart(atlas.locate(Vec3(0.75, 0.25, 0)).triangle);
+  ASSERT_NE(chart_b, atlas.chart(atlas.locate(Vec3(0.2, 0.5, 0)).triangle));
+  double area_b = 0;
+  for (std::size_t t = 0; t < cut.triangles.size(); ++t)
+    if (cut.chart[t] == chart_b) {
+      const Triangle& tri = cut.triangles[t];
+      area_b += 0.5 * (cut.points[tri[1]] - cut.points[tri[0]]).cross(cut.points[tri[2]] - cut.points[tri[0]]).norm();
+    }
+  EXPECT_GT(area_b, 0.75 * 0.09);
+  EXPECT_LT(area_b, 1.1 * 0.09);
+  metrics::UVFidelityOptions fo;
+  fo.texture_width = fo.texture_height = 1024;
+  fo.match_tolerance = 1e-3;
+  const metrics::UVFidelity f = metrics::measure_uv_fidelity(atlas, cut, fo);
+  EXPECT_GT(f.transferred.faces, 8u);
+  EXPECT_LE(f.transferred.broken_faces, 4u);
+  EXPECT_LT(f.transferred.p95, 0.5);
 }
 
 TEST(Textures, SizesOfPngAndJpegAndTheMaterialsThatUseThem) {

@@ -19,6 +19,8 @@
 #include "simready/metrics/uv_fidelity.hpp"
 
 #include <fmt/format.h>
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
 #include <sys/resource.h>
 #include <unistd.h>
 
@@ -60,11 +62,32 @@ struct Part {
   std::vector<double> sizing;                 ///< adaptive: target length per isosurface point
   double remesh_scale = 1, contact_scale = 1;  ///< of the last remesh, which the UV cut repeats
   bool remeshed = false;                       ///< false: the isosurface was kept as it is
+  bool refine_from_result = false;             ///< the next remesh starts from result, not the isosurface
   std::optional<uv::UVSurface> uv;             ///< stage 2's result (its positions are result's)
   std::optional<metrics::UVFidelity> uv_fidelity;
   std::map<std::string, metrics::UVFidelity> uv_baselines;  ///< --uv-compare: nearest / island on the same surface
   nlohmann::json report = nlohmann::json::object();
   std::vector<std::string> warnings, failures;
+
+  /// What a remesh changes, to take a failed attempt back.
+  struct Saved {
+    sdf::TriangleSoup result, trouble;
+    std::vector<double> sizing;
+    nlohmann::json report;
+    double remesh_scale, contact_scale;
+    bool remeshed;
+  };
+  Saved save() const { return {result, trouble, sizing, report, remesh_scale, contact_scale, remeshed}; }
+  void restore(Saved s) {
+    result = std::move(s.result);
+    sizing = std::move(s.sizing);
+    report = std::move(s.report);
+    remesh_scale = s.remesh_scale;
+    contact_scale = s.contact_scale;
+    remeshed = s.remeshed;
+    trouble = std::move(s.trouble);
+    trouble_tree = trouble.triangles.empty() ? nullptr : std::make_unique<TriangleBVH>(trouble.points, trouble.triangles);
+  }
 };
 
 /// The triangles of one source part, points renumbered and coincident positions merged, so the
@@ -166,6 +189,27 @@ double default_edge_length(const Part& part) {
   return std::clamp(part.source_edge_length, part.voxel_size, 8.0 * part.voxel_size);
 }
 
+/// The bounds of a part's curvature-limited sizing field.
+struct SizingBounds {
+  double tolerance = 0;  ///< allowed distance between the remesh and the surface
+  double min_length = 0, max_length = 0;
+};
+
+/// Adaptive: --tolerance (default 0.1 voxel) within [--min-edge-length, --max-edge-length]. By
+/// default: the uniform length, refined only where the surface curves too much for it (chord error
+/// above 5% of the length, so the paper's RSD stays under 0.1, or above a quarter voxel, the
+/// isosurface's own accuracy).
+SizingBounds sizing_bounds(const Part& part, const ConvertOptions& options) {
+  const double base = options.edge_length > 0 ? options.edge_length : default_edge_length(part);
+  const double min_len = options.min_edge_length > 0 ? options.min_edge_length : part.voxel_size;
+  SizingBounds b;
+  b.max_length = options.adaptive ? (options.max_edge_length > 0 ? options.max_edge_length : 4.0 * base) : base;
+  b.min_length = std::min(min_len, b.max_length);
+  b.tolerance = options.adaptive ? (options.tolerance > 0 ? options.tolerance : 0.1 * part.voxel_size)
+                                 : std::min(0.05 * base, 0.25 * part.voxel_size);
+  return b;
+}
+
 /// A part's remeshing set-up: the options (sizing field and projection) and the lengths they use.
 struct RemeshSetup {
   RemeshOptions options;
@@ -179,18 +223,13 @@ struct RemeshSetup {
 /// options, which must outlive them.
 RemeshSetup remesh_setup(Part& part, const ConvertOptions& options, double scale, double contact_scale) {
   const double uniform = scale * (options.edge_length > 0 ? options.edge_length : default_edge_length(part));
-  // Sizing field: adaptive on request; by default the uniform length, refined only where the
-  // surface curves too much for it (chord error above 5% of the length, so the paper's RSD stays
-  // under 0.1, or above a quarter voxel, the isosurface's own accuracy); an explicit
+  // Sizing field (sizing_bounds): adaptive on request, by default curvature-limited; an explicit
   // --edge-length is taken as it is.
   const bool curvature_limited = options.adaptive || options.edge_length <= 0;
   if (curvature_limited && part.sizing.empty()) {
-    const double base = options.edge_length > 0 ? options.edge_length : default_edge_length(part);
-    const double min_len = options.min_edge_length > 0 ? options.min_edge_length : part.voxel_size;
-    const double max_len = options.adaptive ? (options.max_edge_length > 0 ? options.max_edge_length : 4.0 * base) : base;
-    const double tol = options.adaptive ? (options.tolerance > 0 ? options.tolerance : 0.1 * part.voxel_size) : std::min(0.05 * base, 0.25 * part.voxel_size);
-    part.sizing = curvature_sizing(part.isosurface.points, part.isosurface.triangles, tol, std::min(min_len, max_len),
-                                   max_len, options.gradation);
+    const SizingBounds b = sizing_bounds(part, options);
+    part.sizing = curvature_sizing(part.isosurface.points, part.isosurface.triangles, b.tolerance, b.min_length,
+                                   b.max_length, options.gradation);
   }
   const TriangleBVH* iso = part.iso_tree.get();
   const TriangleBVH* source = part.source_tree.get();
@@ -210,11 +249,36 @@ RemeshSetup remesh_setup(Part& part, const ConvertOptions& options, double scale
     const TriangleBVH::Hit on_source = source->closest_point(on_iso.point, trust);
     if (on_source.triangle == kNone) return on_iso.point;
     const Vec3 n_iso = triangle_normal(part.isosurface.points, part.isosurface.triangles[on_iso.triangle]);
-    const Vec3 n_src = triangle_normal(part.source.points, part.source.triangles[on_source.triangle]);
-    const double ni = n_iso.norm(), ns = n_src.norm();
-    if (ni == 0 || ns == 0 || n_iso.dot(n_src) < 0.5 * ni * ns) return on_iso.point;
-    if (part.contact_tree && part.contact_tree->closest_point(on_source.point, clearance).triangle != kNone) return on_iso.point;
-    return on_source.point;
+    const double ni = n_iso.norm();
+    if (ni == 0) return on_iso.point;
+    auto cosine = [&](Index t) {
+      const Vec3 n = triangle_normal(part.source.points, part.source.triangles[t]);
+      const double ns = n.norm();
+      return ns > 0 ? n_iso.dot(n) / (ni * ns) : -1.0;
+    };
+    auto agrees = [&](Index t) { return cosine(t) >= 0.5; };
+    Vec3 target = on_source.point;
+    if (!agrees(on_source.triangle)) {
+      // The closest source triangle faces the other way: the far side of a thin sheet.
+      if (cosine(on_source.triangle) < -0.5) return on_iso.point;
+      // It faces sideways: a crease or a bump smaller than a voxel. Take the closest triangle
+      // facing like the isosurface, if there is one nearly as close.
+      thread_local std::vector<Index> near;
+      near.clear();
+      source->triangles_within(on_iso.point, std::min(trust, std::sqrt(on_source.squared_distance) + 0.5 * part.voxel_size), near);
+      double best = std::numeric_limits<double>::infinity();
+      for (Index t : near) {
+        if (!agrees(t)) continue;
+        const Triangle& c = part.source.triangles[t];
+        const Vec3 q = closest_point_on_triangle(on_iso.point, part.source.points[c[0]], part.source.points[c[1]],
+                                                 part.source.points[c[2]]);
+        const double d = (q - on_iso.point).squaredNorm();
+        if (d < best) best = d, target = q;
+      }
+      if (!std::isfinite(best)) return on_iso.point;
+    }
+    if (part.contact_tree && part.contact_tree->closest_point(target, clearance).triangle != kNone) return on_iso.point;
+    return target;
   };
   const double contact_length = contact_scale * 2.0 * part.voxel_size;
   auto target_length = [=](const Vec3& x) -> double {
@@ -254,10 +318,66 @@ RemeshSetup remesh_setup(Part& part, const ConvertOptions& options, double scale
   return setup;
 }
 
+/// Where the remesh strays from the source between its vertices by more than the sizing
+/// tolerance (curvature that the isosurface rounded off, so its sizing field cannot see it, or
+/// a coarse faceted source), lowers the part's sizing field there so that the next remesh is
+/// finer: by sqrt(tolerance / error), the chord error's dependence on the edge length, then
+/// limited by the gradation again. Only triangles whose corners lie on the source count (the
+/// others approximate the isosurface: surface stage 1 created or moved).
+/// \return the number of triangles over the tolerance and the largest error found.
+std::pair<std::size_t, double> refine_sizing_off_source(Part& part, const ConvertOptions& options) {
+  const SizingBounds b = sizing_bounds(part, options);
+  const TriangleBVH& source = *part.source_tree;
+  const auto& pts = part.result.points;
+  const auto& tris = part.result.triangles;
+  const double on_source = 1e-3 * part.voxel_size;
+  std::vector<double> wanted(tris.size(), 0.0);  // target length of the triangle, 0: fine as it is
+  std::vector<double> errors(tris.size(), 0.0);
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, tris.size()), [&](const tbb::blocked_range<std::size_t>& r) {
+    for (std::size_t f = r.begin(); f < r.end(); ++f) {
+      const Vec3 &a = pts[tris[f][0]], &b_ = pts[tris[f][1]], &c = pts[tris[f][2]];
+      bool corners_on_source = true;
+      for (const Vec3* x : {&a, &b_, &c}) corners_on_source = corners_on_source && source.closest_point(*x, on_source).triangle != kNone;
+      if (!corners_on_source) continue;
+      double error = 0;
+      for (const Vec3& x : {Vec3((a + b_) / 2), Vec3((b_ + c) / 2), Vec3((c + a) / 2), Vec3((a + b_ + c) / 3)}) {
+        const TriangleBVH::Hit h = source.closest_point(x, 4.0 * b.tolerance);
+        error = std::max(error, h.triangle == kNone ? 4.0 * b.tolerance : std::sqrt(h.squared_distance));
+      }
+      errors[f] = error;
+      if (error <= b.tolerance) continue;
+      const double length = ((a - b_).norm() + (b_ - c).norm() + (c - a).norm()) / 3.0;
+      // 3/4: the remesh leaves edges up to 4/3 of their target.
+      wanted[f] = std::max(0.5 * b.min_length, 0.75 * length * std::sqrt(b.tolerance / error));
+    }
+  });
+  std::size_t over = 0;
+  std::vector<Index> near;
+  const double scale = part.remesh_scale;
+  for (std::size_t f = 0; f < tris.size(); ++f) {
+    if (wanted[f] == 0) continue;
+    ++over;
+    const Vec3 centre = (pts[tris[f][0]] + pts[tris[f][1]] + pts[tris[f][2]]) / 3.0;
+    const double reach = std::max({(pts[tris[f][0]] - centre).norm(), (pts[tris[f][1]] - centre).norm(),
+                                   (pts[tris[f][2]] - centre).norm()});
+    near.clear();
+    // Around the triangle's closest isosurface point: at a crease the isosurface runs up to a
+    // voxel inside the source.
+    part.iso_tree->triangles_within(part.iso_tree->closest_point(centre).point, reach, near);
+    for (Index t : near)
+      for (Index q : part.isosurface.triangles[t]) part.sizing[q] = std::min(part.sizing[q], wanted[f] / scale);
+  }
+  if (over > 0) part.sizing = limit_gradation(part.isosurface.points, part.isosurface.triangles, std::move(part.sizing), options.gradation);
+  return {over, errors.empty() ? 0.0 : *std::max_element(errors.begin(), errors.end())};
+}
+
 /// Remeshes the part's isosurface (see remesh_options for the scales).
 sdf::TriangleSoup remesh_part(Part& part, const ConvertOptions& options, double scale, double contact_scale) {
-  const RemeshSetup setup = remesh_setup(part, options, scale, contact_scale);
-  const TriangleSurface input{part.isosurface.points, part.isosurface.triangles, {}};
+  RemeshSetup setup = remesh_setup(part, options, scale, contact_scale);
+  // A refinement starts from the last remesh, which is already close to the new sizing.
+  const bool from_result = part.refine_from_result && part.remeshed;
+  if (from_result) setup.options.iterations = std::max(3, setup.options.iterations / 2);
+  const TriangleSurface input = from_result ? TriangleSurface{part.result.points, part.result.triangles, {}} : TriangleSurface{part.isosurface.points, part.isosurface.triangles, {}};
   RemeshStats stats;
   TriangleSurface out;
   try {
@@ -384,10 +504,9 @@ void transfer_part_uvs(Part& part, uv::TransferMode mode, const Mesh& tri, const
                   {"triangles", cut.triangles.size()}};
       bool done = false;
       if (part.remeshed) {
-        // Remesh with the seams hard, at the part's own sizing, projecting onto the cut surface.
+        // Remesh with the seams hard, at the part's own sizing, projecting as stage 1 did (onto
+        // the source where it is trusted, else onto the isosurface).
         RemeshOptions ro = remesh_setup(part, options, part.remesh_scale, part.contact_scale).options;
-        const ReferenceSurface reference(cut.points, cut.triangles);
-        ro.project = [&](const Vec3& x) { return reference.closest_point(x); };
         ro.hard_edge_tolerance = 0.1 * voxel;
         try {
           TriangleSurface remeshed = remesh({cut.points, cut.triangles, cut.seam_edges}, ro);
@@ -716,21 +835,73 @@ ConvertResult convert(const Mesh& source, const ConvertOptions& options) {
   for (std::size_t i = 0; i < kept.size(); ++i) {
     Part& part = *kept[i];
     progress("remesh", part.name, double(i) / kept.size());
-    bool ok = process(part, 1.0, 1.0, options);
-    for (int round = 1; !ok && round <= 2; ++round) {
-      // A few triangles folded through each other: remesh finer around them only.
-      const auto pairs = intersecting_triangle_pairs(part.result.points, part.result.triangles);
-      if (pairs.empty()) break;
-      for (const auto& [a, b] : pairs)
-        for (Index t : {a, b}) {
-          const Index base = static_cast<Index>(part.trouble.points.size());
-          for (Index q : part.result.triangles[t]) part.trouble.points.push_back(part.result.points[q]);
-          part.trouble.triangles.push_back({base, base + 1, base + 2});
+    // Remeshes; where a few triangles fold through each other, remeshes finer around them only.
+    auto remesh_and_verify = [&](std::vector<std::string>& warnings) {
+      bool ok = process(part, 1.0, 1.0, options);
+      for (int round = 1; !ok && round <= 2; ++round) {
+        const auto pairs = intersecting_triangle_pairs(part.result.points, part.result.triangles);
+        if (pairs.empty()) break;
+        for (const auto& [a, b] : pairs)
+          for (Index t : {a, b}) {
+            const Index base = static_cast<Index>(part.trouble.points.size());
+            for (Index q : part.result.triangles[t]) part.trouble.points.push_back(part.result.points[q]);
+            part.trouble.triangles.push_back({base, base + 1, base + 2});
+          }
+        part.trouble_tree = std::make_unique<TriangleBVH>(part.trouble.points, part.trouble.triangles);
+        warnings.push_back(fmt::format("remeshed again, finer around {} self-intersecting triangle pairs", pairs.size()));
+        ok = process(part, 1.0, 1.0, options);
+        part.report["remesh"]["refined_around_self_intersections"] = round;
+      }
+      return ok;
+    };
+    bool ok = remesh_and_verify(part.warnings);
+    if (ok && part.remeshed && options.project_onto_source && !part.sizing.empty()) {
+      // Finer where the result strays from the source between its vertices, up to three rounds.
+      // A round is kept only when it verifies, lowers the largest error by 5% at least (it
+      // cannot where the error is not the chord's: surface between two sheets that stage 1
+      // joined, a source rougher than half a voxel) and the part stays within 2.5 times the
+      // triangles of its first remesh; else the part keeps the surface before it.
+      const std::size_t budget = 5 * part.result.triangles.size() / 2;
+      Part::Saved accepted = part.save();  // a result and the sizing that made it
+      auto [over, largest] = refine_sizing_off_source(part, options);
+      const std::size_t first_over = over;
+      const double first_largest = largest;
+      int kept = 0;
+      nlohmann::json dropped_because = nullptr;
+      for (int round = 1; round <= 3 && over > 0; ++round) {
+        std::vector<std::string> warnings;
+        part.refine_from_result = true;
+        const bool verified = remesh_and_verify(warnings);
+        part.refine_from_result = false;
+        Part::Saved candidate = part.save();
+        const auto [next_over, next_largest] = refine_sizing_off_source(part, options);
+        std::string dropped;
+        if (!verified)
+          dropped = part.failures.front();
+        else if (next_largest > 0.95 * largest)
+          dropped = fmt::format("the largest error went from {:.3g} to {:.3g} voxels", largest / part.voxel_size,
+                                next_largest / part.voxel_size);
+        else if (part.result.triangles.size() > budget)
+          dropped = fmt::format("{} triangles, over the budget of {}", part.result.triangles.size(), budget);
+        if (!dropped.empty()) {
+          dropped_because = fmt::format("round {}: {}", round, dropped);
+          break;
         }
-      part.trouble_tree = std::make_unique<TriangleBVH>(part.trouble.points, part.trouble.triangles);
-      part.warnings.push_back(fmt::format("remeshed again, finer around {} self-intersecting triangle pairs", pairs.size()));
-      ok = process(part, 1.0, 1.0, options);
-      part.report["remesh"]["refined_around_self_intersections"] = round;
+        part.warnings.insert(part.warnings.end(), warnings.begin(), warnings.end());
+        accepted = std::move(candidate);
+        kept = round;
+        over = next_over;
+        largest = next_largest;
+      }
+      part.restore(std::move(accepted));
+      part.failures.clear();
+      part.report["remesh"]["refined_off_source"] = {
+          {"first_triangles_over_tolerance", first_over},
+          {"first_largest_error_voxels", first_largest / part.voxel_size},
+          {"largest_error_voxels", largest / part.voxel_size},
+          {"tolerance_voxels", sizing_bounds(part, options).tolerance / part.voxel_size},
+          {"rounds_kept", kept},
+          {"dropped", dropped_because}};
     }
     if (!ok) {
       part.warnings.push_back("remeshed again at half the edge length: the first result was not simulation ready (" +

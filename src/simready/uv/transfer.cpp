@@ -514,7 +514,32 @@ UVSurface cut_along_seams(const SourceAtlas& atlas, const std::vector<Vec3>& poi
         // All edges agree pairwise but the corners share no chart: three charts meet inside.
         Labels c = common(common(label[t[0]], label[t[1]]), label[t[2]]);
         const double area = 0.5 * (P[t[1]] - P[t[0]]).cross(P[t[2]] - P[t[0]]).norm();
-        if (c.empty() && !moved[t[0]] && !moved[t[1]] && !moved[t[2]] && area > min_len * min_len) {
+        const bool splittable = !moved[t[0]] && !moved[t[1]] && !moved[t[2]] && area > min_len * min_len;
+        if (!c.empty() && splittable) {
+          // The corners share a chart, but another chart may reach inside (past a junction, or
+          // a seam that enters and leaves through one corner): probe the centroid and the points
+          // halfway to the corners, and start splits at the first probe in another chart.
+          const Vec3 g = centroid(P, t), n = face_normal(P, t);
+          Index probe_chart = kNone;
+          Vec3 probe = g;
+          for (int k = -1; k < 3 && probe_chart == kNone; ++k) {
+            const Vec3 x = k < 0 ? g : Vec3(0.5 * (g + P[t[k]]));
+            const Index chart = chart_at(x, n);
+            if (!std::binary_search(c.begin(), c.end(), chart)) probe_chart = chart, probe = x;
+          }
+          if (probe_chart != kNone) {
+            const Index m = static_cast<Index>(P.size());
+            P.push_back(probe);
+            label.push_back({probe_chart});
+            next.push_back({t[0], t[1], m});
+            next.push_back({t[1], t[2], m});
+            next.push_back({t[2], t[0], m});
+            ++s.split_edges;
+            ++changes;
+            continue;
+          }
+        }
+        if (c.empty() && splittable) {
           // The source's junction, where it lies inside the triangle (well inside: a point near
           // an edge would leave a sliver), carries all its charts; else the centroid, whose chart
           // starts another round of splits towards the junction.
