@@ -62,7 +62,6 @@ struct Part {
   std::vector<double> sizing;                 ///< adaptive: target length per isosurface point
   double remesh_scale = 1, contact_scale = 1;  ///< of the last remesh, which the UV cut repeats
   bool remeshed = false;                       ///< false: the isosurface was kept as it is
-  bool refine_from_result = false;             ///< the next remesh starts from result, not the isosurface
   std::optional<uv::UVSurface> uv;             ///< stage 2's result (its positions are result's)
   std::optional<metrics::UVFidelity> uv_fidelity;
   std::map<std::string, metrics::UVFidelity> uv_baselines;  ///< --uv-compare: nearest / island on the same surface
@@ -256,11 +255,10 @@ RemeshSetup remesh_setup(Part& part, const ConvertOptions& options, double scale
       const double ns = n.norm();
       return ns > 0 ? n_iso.dot(n) / (ni * ns) : -1.0;
     };
-    auto agrees = [&](Index t) { return cosine(t) >= 0.5; };
     Vec3 target = on_source.point;
-    if (!agrees(on_source.triangle)) {
+    if (const double facing = cosine(on_source.triangle); facing < 0.5) {
       // The closest source triangle faces the other way: the far side of a thin sheet.
-      if (cosine(on_source.triangle) < -0.5) return on_iso.point;
+      if (facing < -0.5) return on_iso.point;
       // It faces sideways: a crease or a bump smaller than a voxel. Take the closest triangle
       // facing like the isosurface, if there is one nearly as close.
       thread_local std::vector<Index> near;
@@ -268,7 +266,7 @@ RemeshSetup remesh_setup(Part& part, const ConvertOptions& options, double scale
       source->triangles_within(on_iso.point, std::min(trust, std::sqrt(on_source.squared_distance) + 0.5 * part.voxel_size), near);
       double best = std::numeric_limits<double>::infinity();
       for (Index t : near) {
-        if (!agrees(t)) continue;
+        if (cosine(t) < 0.5) continue;
         const Triangle& c = part.source.triangles[t];
         const Vec3 q = closest_point_on_triangle(on_iso.point, part.source.points[c[0]], part.source.points[c[1]],
                                                  part.source.points[c[2]]);
@@ -319,19 +317,23 @@ RemeshSetup remesh_setup(Part& part, const ConvertOptions& options, double scale
 }
 
 /// Where the remesh strays from the source between its vertices by more than the sizing
-/// tolerance (curvature that the isosurface rounded off, so its sizing field cannot see it, or
-/// a coarse faceted source), lowers the part's sizing field there so that the next remesh is
-/// finer: by sqrt(tolerance / error), the chord error's dependence on the edge length, then
-/// limited by the gradation again. Only triangles whose corners lie on the source count (the
-/// others approximate the isosurface: surface stage 1 created or moved).
-/// \return the number of triangles over the tolerance and the largest error found.
-std::pair<std::size_t, double> refine_sizing_off_source(Part& part, const ConvertOptions& options) {
+/// tolerance: curvature that the isosurface rounded off (so its sizing field cannot see it), or
+/// a coarse faceted source. Only triangles whose corners lie on the source count (the others
+/// approximate the isosurface: surface stage 1 created or moved).
+struct OffSource {
+  std::vector<double> wanted;  ///< per result triangle: its target length, 0 when within the tolerance
+  std::size_t over = 0;        ///< triangles over the tolerance
+  double largest = 0;          ///< the largest error (midpoints of the edges and centroid)
+};
+
+OffSource measure_off_source(const Part& part, const ConvertOptions& options) {
   const SizingBounds b = sizing_bounds(part, options);
   const TriangleBVH& source = *part.source_tree;
   const auto& pts = part.result.points;
   const auto& tris = part.result.triangles;
   const double on_source = 1e-3 * part.voxel_size;
-  std::vector<double> wanted(tris.size(), 0.0);  // target length of the triangle, 0: fine as it is
+  OffSource m;
+  m.wanted.assign(tris.size(), 0.0);
   std::vector<double> errors(tris.size(), 0.0);
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, tris.size()), [&](const tbb::blocked_range<std::size_t>& r) {
     for (std::size_t f = r.begin(); f < r.end(); ++f) {
@@ -346,17 +348,25 @@ std::pair<std::size_t, double> refine_sizing_off_source(Part& part, const Conver
       }
       errors[f] = error;
       if (error <= b.tolerance) continue;
+      // By sqrt(tolerance / error), the chord error's dependence on the edge length; 3/4: the
+      // remesh leaves edges up to 4/3 of their target.
       const double length = ((a - b_).norm() + (b_ - c).norm() + (c - a).norm()) / 3.0;
-      // 3/4: the remesh leaves edges up to 4/3 of their target.
-      wanted[f] = std::max(0.5 * b.min_length, 0.75 * length * std::sqrt(b.tolerance / error));
+      m.wanted[f] = std::max(0.5 * b.min_length, 0.75 * length * std::sqrt(b.tolerance / error));
     }
   });
-  std::size_t over = 0;
+  m.over = static_cast<std::size_t>(std::count_if(m.wanted.begin(), m.wanted.end(), [](double w) { return w > 0; }));
+  m.largest = errors.empty() ? 0.0 : *std::max_element(errors.begin(), errors.end());
+  return m;
+}
+
+/// Lowers the part's sizing field to the lengths \p m wants around its triangles, then limits
+/// it by the gradation again, so that the next remesh is finer there.
+void lower_sizing(Part& part, const OffSource& m, const ConvertOptions& options) {
+  const auto& pts = part.result.points;
+  const auto& tris = part.result.triangles;
   std::vector<Index> near;
-  const double scale = part.remesh_scale;
   for (std::size_t f = 0; f < tris.size(); ++f) {
-    if (wanted[f] == 0) continue;
-    ++over;
+    if (m.wanted[f] == 0) continue;
     const Vec3 centre = (pts[tris[f][0]] + pts[tris[f][1]] + pts[tris[f][2]]) / 3.0;
     const double reach = std::max({(pts[tris[f][0]] - centre).norm(), (pts[tris[f][1]] - centre).norm(),
                                    (pts[tris[f][2]] - centre).norm()});
@@ -365,17 +375,17 @@ std::pair<std::size_t, double> refine_sizing_off_source(Part& part, const Conver
     // voxel inside the source.
     part.iso_tree->triangles_within(part.iso_tree->closest_point(centre).point, reach, near);
     for (Index t : near)
-      for (Index q : part.isosurface.triangles[t]) part.sizing[q] = std::min(part.sizing[q], wanted[f] / scale);
+      for (Index q : part.isosurface.triangles[t]) part.sizing[q] = std::min(part.sizing[q], m.wanted[f] / part.remesh_scale);
   }
-  if (over > 0) part.sizing = limit_gradation(part.isosurface.points, part.isosurface.triangles, std::move(part.sizing), options.gradation);
-  return {over, errors.empty() ? 0.0 : *std::max_element(errors.begin(), errors.end())};
+  part.sizing = limit_gradation(part.isosurface.points, part.isosurface.triangles, std::move(part.sizing), options.gradation);
 }
 
-/// Remeshes the part's isosurface (see remesh_options for the scales).
-sdf::TriangleSoup remesh_part(Part& part, const ConvertOptions& options, double scale, double contact_scale) {
+/// Remeshes the part's isosurface (see remesh_options for the scales), or with \p from_result
+/// its last remesh (a refinement: it is already close to the new sizing, so half the iterations).
+sdf::TriangleSoup remesh_part(Part& part, const ConvertOptions& options, double scale, double contact_scale,
+                              bool from_result = false) {
   RemeshSetup setup = remesh_setup(part, options, scale, contact_scale);
-  // A refinement starts from the last remesh, which is already close to the new sizing.
-  const bool from_result = part.refine_from_result && part.remeshed;
+  from_result = from_result && part.remeshed;
   if (from_result) setup.options.iterations = std::max(3, setup.options.iterations / 2);
   const TriangleSurface input = from_result ? TriangleSurface{part.result.points, part.result.triangles, {}} : TriangleSurface{part.isosurface.points, part.isosurface.triangles, {}};
   RemeshStats stats;
@@ -821,9 +831,9 @@ ConvertResult convert(const Mesh& source, const ConvertOptions& options) {
 
   // --- remesh and verify; a part that fails is remeshed finer -----------------------------------
   double remesh_seconds = 0, verify_seconds = 0, tetgen_seconds = 0;
-  auto process = [&](Part& part, double scale, double contact_scale, const ConvertOptions& with) {
+  auto process = [&](Part& part, double scale, double contact_scale, const ConvertOptions& with, bool from_result = false) {
     auto t_part = Clock::now();
-    part.result = remesh_part(part, with, scale, contact_scale);
+    part.result = remesh_part(part, with, scale, contact_scale, from_result);
     const double remesh_time = seconds_since(t_part);
     remesh_seconds += remesh_time;
     part.report["timings"]["remesh"] = remesh_time;
@@ -836,8 +846,8 @@ ConvertResult convert(const Mesh& source, const ConvertOptions& options) {
     Part& part = *kept[i];
     progress("remesh", part.name, double(i) / kept.size());
     // Remeshes; where a few triangles fold through each other, remeshes finer around them only.
-    auto remesh_and_verify = [&](std::vector<std::string>& warnings) {
-      bool ok = process(part, 1.0, 1.0, options);
+    auto remesh_and_verify = [&](std::vector<std::string>& warnings, bool from_result) {
+      bool ok = process(part, 1.0, 1.0, options, from_result);
       for (int round = 1; !ok && round <= 2; ++round) {
         const auto pairs = intersecting_triangle_pairs(part.result.points, part.result.triangles);
         if (pairs.empty()) break;
@@ -849,12 +859,12 @@ ConvertResult convert(const Mesh& source, const ConvertOptions& options) {
           }
         part.trouble_tree = std::make_unique<TriangleBVH>(part.trouble.points, part.trouble.triangles);
         warnings.push_back(fmt::format("remeshed again, finer around {} self-intersecting triangle pairs", pairs.size()));
-        ok = process(part, 1.0, 1.0, options);
+        ok = process(part, 1.0, 1.0, options, from_result);
         part.report["remesh"]["refined_around_self_intersections"] = round;
       }
       return ok;
     };
-    bool ok = remesh_and_verify(part.warnings);
+    bool ok = remesh_and_verify(part.warnings, false);
     if (ok && part.remeshed && options.project_onto_source && !part.sizing.empty()) {
       // Finer where the result strays from the source between its vertices, up to three rounds.
       // A round is kept only when it verifies, lowers the largest error by 5% at least (it
@@ -862,43 +872,39 @@ ConvertResult convert(const Mesh& source, const ConvertOptions& options) {
       // joined, a source rougher than half a voxel) and the part stays within 2.5 times the
       // triangles of its first remesh; else the part keeps the surface before it.
       const std::size_t budget = 5 * part.result.triangles.size() / 2;
-      Part::Saved accepted = part.save();  // a result and the sizing that made it
-      auto [over, largest] = refine_sizing_off_source(part, options);
-      const std::size_t first_over = over;
-      const double first_largest = largest;
+      OffSource off = measure_off_source(part, options);
+      const std::size_t first_over = off.over;
+      const double first_largest = off.largest;
       int kept = 0;
       nlohmann::json dropped_because = nullptr;
-      for (int round = 1; round <= 3 && over > 0; ++round) {
+      for (int round = 1; round <= 3 && off.over > 0; ++round) {
+        Part::Saved before = part.save();  // a result and the sizing that made it
+        lower_sizing(part, off, options);
         std::vector<std::string> warnings;
-        part.refine_from_result = true;
-        const bool verified = remesh_and_verify(warnings);
-        part.refine_from_result = false;
-        Part::Saved candidate = part.save();
-        const auto [next_over, next_largest] = refine_sizing_off_source(part, options);
         std::string dropped;
-        if (!verified)
+        OffSource next;
+        if (!remesh_and_verify(warnings, true)) {
           dropped = part.failures.front();
-        else if (next_largest > 0.95 * largest)
-          dropped = fmt::format("the largest error went from {:.3g} to {:.3g} voxels", largest / part.voxel_size,
-                                next_largest / part.voxel_size);
-        else if (part.result.triangles.size() > budget)
+        } else if (next = measure_off_source(part, options); next.largest > 0.95 * off.largest) {
+          dropped = fmt::format("the largest error went from {:.3g} to {:.3g} voxels", off.largest / part.voxel_size,
+                                next.largest / part.voxel_size);
+        } else if (part.result.triangles.size() > budget) {
           dropped = fmt::format("{} triangles, over the budget of {}", part.result.triangles.size(), budget);
+        }
         if (!dropped.empty()) {
+          part.restore(std::move(before));
+          part.failures.clear();
           dropped_because = fmt::format("round {}: {}", round, dropped);
           break;
         }
         part.warnings.insert(part.warnings.end(), warnings.begin(), warnings.end());
-        accepted = std::move(candidate);
         kept = round;
-        over = next_over;
-        largest = next_largest;
+        off = std::move(next);
       }
-      part.restore(std::move(accepted));
-      part.failures.clear();
       part.report["remesh"]["refined_off_source"] = {
           {"first_triangles_over_tolerance", first_over},
           {"first_largest_error_voxels", first_largest / part.voxel_size},
-          {"largest_error_voxels", largest / part.voxel_size},
+          {"largest_error_voxels", off.largest / part.voxel_size},
           {"tolerance_voxels", sizing_bounds(part, options).tolerance / part.voxel_size},
           {"rounds_kept", kept},
           {"dropped", dropped_because}};

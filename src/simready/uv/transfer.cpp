@@ -415,14 +415,12 @@ UVSurface cut_along_seams(const SourceAtlas& atlas, const std::vector<Vec3>& poi
       if (intersects(la, lb)) {
         // Ends that share a chart: the edge itself may still run through another chart (a chord
         // between seam vertices, or an edge that reaches past a junction into a third chart).
-        {
-          const Vec3 mid = 0.5 * (pa + pb);
-          const Index c = chart_at(mid, n);
-          if (!std::binary_search(la.begin(), la.end(), c) || !std::binary_search(lb.begin(), lb.end(), c)) {
-            d.kind = Decision::split;
-            d.at = mid;
-            d.labels = {c};
-          }
+        const Vec3 mid = 0.5 * (pa + pb);
+        const Index c = chart_at(mid, n);
+        if (!std::binary_search(la.begin(), la.end(), c) || !std::binary_search(lb.begin(), lb.end(), c)) {
+          d.kind = Decision::split;
+          d.at = mid;
+          d.labels = {c};
         }
         return;
       }
@@ -502,7 +500,16 @@ UVSurface cut_along_seams(const SourceAtlas& atlas, const std::vector<Vec3>& poi
     }
     std::vector<Triangle> next;
     next.reserve(T.size() + 2 * changes);
-    std::vector<Vec3> junctions;
+    // A new point inside triangle t, which becomes three triangles around it.
+    auto insert_point = [&](const Triangle& t, const Vec3& x, Labels labels) {
+      const Index m = static_cast<Index>(P.size());
+      P.push_back(x);
+      label.push_back(std::move(labels));
+      next.push_back({t[0], t[1], m});
+      next.push_back({t[1], t[2], m});
+      next.push_back({t[2], t[0], m});
+      ++changes;
+    };
     for (const Triangle& t : T) {
       std::array<Index, 3> mid;
       int count = 0;
@@ -528,14 +535,8 @@ UVSurface cut_along_seams(const SourceAtlas& atlas, const std::vector<Vec3>& poi
             if (!std::binary_search(c.begin(), c.end(), chart)) probe_chart = chart, probe = x;
           }
           if (probe_chart != kNone) {
-            const Index m = static_cast<Index>(P.size());
-            P.push_back(probe);
-            label.push_back({probe_chart});
-            next.push_back({t[0], t[1], m});
-            next.push_back({t[1], t[2], m});
-            next.push_back({t[2], t[0], m});
+            insert_point(t, probe, {probe_chart});
             ++s.split_edges;
-            ++changes;
             continue;
           }
         }
@@ -543,7 +544,6 @@ UVSurface cut_along_seams(const SourceAtlas& atlas, const std::vector<Vec3>& poi
           // The source's junction, where it lies inside the triangle (well inside: a point near
           // an edge would leave a sliver), carries all its charts; else the centroid, whose chart
           // starts another round of splits towards the junction.
-          const Index m = static_cast<Index>(P.size());
           Vec3 x = centroid(P, t);
           Labels l = {chart_at(x, face_normal(P, t))};
           const double reach = std::max({(P[t[1]] - P[t[0]]).norm(), (P[t[2]] - P[t[1]]).norm(), (P[t[0]] - P[t[2]]).norm()});
@@ -555,13 +555,8 @@ UVSurface cut_along_seams(const SourceAtlas& atlas, const std::vector<Vec3>& poi
               l = j->charts;
             }
           }
-          P.push_back(x);
-          label.push_back(l);
-          next.push_back({t[0], t[1], m});
-          next.push_back({t[1], t[2], m});
-          next.push_back({t[2], t[0], m});
+          insert_point(t, x, std::move(l));
           ++s.inserted_junctions;
-          ++changes;
         } else {
           next.push_back(t);
         }
