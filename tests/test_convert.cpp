@@ -116,6 +116,9 @@ TEST(ConvertCli, BadOptionsExitWith2AndWriteNothing) {
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("--max-memory"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("capsule_a"), std::string::npos) << r.err;
+  r = run_cli("convert '" + kExample + "' -o '" + out + "' --uv-tolerance -1");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("--uv-tolerance"), std::string::npos) << r.err;
   r = run_cli("convert '" + (dir / "missing.obj").string() + "' -o '" + out + "'");
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_FALSE(fs::exists(out));

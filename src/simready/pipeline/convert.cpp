@@ -359,14 +359,14 @@ OffSource measure_off_source(const Part& part, const ConvertOptions& options) {
   return m;
 }
 
-/// Lowers the part's sizing field to the lengths \p m wants around its triangles, then limits
-/// it by the gradation again, so that the next remesh is finer there.
-void lower_sizing(Part& part, const OffSource& m, const ConvertOptions& options) {
+/// Lowers the part's sizing field to the lengths \p wanted around part.result's triangles (0:
+/// leave it), then limits it by the gradation again, so that the next remesh is finer there.
+void lower_sizing(Part& part, const std::vector<double>& wanted, const ConvertOptions& options) {
   const auto& pts = part.result.points;
   const auto& tris = part.result.triangles;
   std::vector<Index> near;
   for (std::size_t f = 0; f < tris.size(); ++f) {
-    if (m.wanted[f] == 0) continue;
+    if (wanted[f] == 0) continue;
     const Vec3 centre = (pts[tris[f][0]] + pts[tris[f][1]] + pts[tris[f][2]]) / 3.0;
     const double reach = std::max({(pts[tris[f][0]] - centre).norm(), (pts[tris[f][1]] - centre).norm(),
                                    (pts[tris[f][2]] - centre).norm()});
@@ -375,7 +375,7 @@ void lower_sizing(Part& part, const OffSource& m, const ConvertOptions& options)
     // voxel inside the source.
     part.iso_tree->triangles_within(part.iso_tree->closest_point(centre).point, reach, near);
     for (Index t : near)
-      for (Index q : part.isosurface.triangles[t]) part.sizing[q] = std::min(part.sizing[q], m.wanted[f] / part.remesh_scale);
+      for (Index q : part.isosurface.triangles[t]) part.sizing[q] = std::min(part.sizing[q], wanted[f] / part.remesh_scale);
   }
   part.sizing = limit_gradation(part.isosurface.points, part.isosurface.triangles, std::move(part.sizing), options.gradation);
 }
@@ -436,6 +436,133 @@ std::array<double, 2> texture_size(const Part& part, const ConvertOptions& optio
   if (!options.texture.empty())
     if (const auto size = image_size(options.texture)) return {double((*size)[0]), double((*size)[1])};
   return {1024, 1024};
+}
+
+/// Remembers the triangles of \p part.result that intersect each other, so that the next remesh
+/// is finer around them (see remesh_setup). \return the number of pairs.
+std::size_t add_trouble(Part& part) {
+  const auto pairs = intersecting_triangle_pairs(part.result.points, part.result.triangles);
+  for (const auto& [a, b] : pairs)
+    for (Index t : {a, b}) {
+      const Index base = static_cast<Index>(part.trouble.points.size());
+      for (Index q : part.result.triangles[t]) part.trouble.points.push_back(part.result.points[q]);
+      part.trouble.triangles.push_back({base, base + 1, base + 2});
+    }
+  if (!pairs.empty()) part.trouble_tree = std::make_unique<TriangleBVH>(part.trouble.points, part.trouble.triangles);
+  return pairs.size();
+}
+
+/// The UV cut's remesh: \p cut remeshed with its seams hard at the part's sizing (half the
+/// iterations for a \p refinement of a remeshed cut), projected as stage 1 projects, cut again
+/// where the remesh added vertices, and verified into part.result; where a few triangles fold
+/// through each other, remeshed again finer around them (two rounds at most), as stage 1 does.
+/// \return whether the result, in *out, is simulation ready.
+/// \throw std::invalid_argument when the remesher cannot take the surface
+bool remesh_cut(Part& part, const uv::SourceAtlas& atlas, const uv::UVSurface& cut, const uv::TransferOptions& to,
+                const ConvertOptions& options, bool refinement, double* tetgen_seconds, uv::UVSurface* out) {
+  for (int round = 0;; ++round) {
+    RemeshOptions ro = remesh_setup(part, options, part.remesh_scale, part.contact_scale).options;
+    ro.hard_edge_tolerance = 0.1 * part.voxel_size;
+    if (refinement) ro.iterations = std::max(3, ro.iterations / 2);
+    const TriangleSurface remeshed = remesh({cut.points, cut.triangles, cut.seam_edges}, ro);
+    *out = uv::cut_along_seams(atlas, remeshed.points, remeshed.triangles, to);
+    part.result = {out->points, out->triangles};
+    if (verify_part(part, options.run_tetgen, tetgen_seconds)) return true;
+    if (round == 2 || add_trouble(part) == 0) return false;
+  }
+}
+
+/// Where a cut surface's UVs, linear inside each triangle, depart from the source's UV map by
+/// more than options.uv_tolerance texels (a map that bends or grows denser within a triangle),
+/// the sizing field is lowered by sqrt(tolerance / error) (the interpolation error grows with the
+/// square of the length), the surface remeshed again with its seams hard and cut again: up to two
+/// rounds, each kept only when it verifies, has 10% less area over the tolerance and no more
+/// broken faces, and stays within twice the triangles. Faces off by more than 64 texels straddle a
+/// seam the cut missed, which smaller triangles do not mend: they are left alone.
+/// \pre part.result is s's surface, verified; part.sizing is not empty
+void refine_uv_cut(Part& part, const uv::SourceAtlas& atlas, uv::UVSurface& s, const uv::TransferOptions& to,
+                   const metrics::UVFidelityOptions& fo, const ConvertOptions& options, double* tetgen_seconds,
+                   nlohmann::json& report) {
+  const double tolerance = options.uv_tolerance;
+  if (!(tolerance > 0) || part.sizing.empty()) return;
+  const double min_length = sizing_bounds(part, options).min_length;
+  const std::size_t budget = 2 * s.triangles.size();
+  // Per face the length it wants (0: within the tolerance); *over: the faces over the tolerance,
+  // *area: their area.
+  auto wanted_lengths = [&](const uv::UVSurface& surface, const metrics::UVFidelity& f, std::size_t* over, double* area) {
+    std::vector<double> wanted(surface.triangles.size(), 0.0);
+    *over = 0;
+    *area = 0;
+    for (std::size_t t = 0; t < surface.triangles.size(); ++t) {
+      const float e = f.faces[t].max_error;
+      if (!(e > tolerance)) continue;  // NaN: no UVs
+      const Triangle& tri = surface.triangles[t];
+      const auto& P = surface.points;
+      ++*over;
+      *area += 0.5 * (P[tri[1]] - P[tri[0]]).cross(P[tri[2]] - P[tri[0]]).norm();
+      if (e > 64) continue;
+      const double length = ((P[tri[0]] - P[tri[1]]).norm() + (P[tri[1]] - P[tri[2]]).norm() + (P[tri[2]] - P[tri[0]]).norm()) / 3.0;
+      wanted[t] = std::max(0.5 * min_length, 0.75 * length * std::sqrt(tolerance / e));
+    }
+    return wanted;
+  };
+  metrics::UVFidelity f = metrics::measure_uv_fidelity(atlas, s, fo);
+  std::size_t over = 0;
+  double over_area = 0;
+  std::vector<double> wanted = wanted_lengths(s, f, &over, &over_area);
+  nlohmann::json r = {{"tolerance_texels", tolerance},
+                      {"first_faces_over_tolerance", over},
+                      {"first_max_texels", f.transferred.max},
+                      {"rounds_kept", 0}};
+  int kept = 0;
+  for (int round = 0; round < 2 && std::any_of(wanted.begin(), wanted.end(), [](double w) { return w > 0; }); ++round) {
+    const std::vector<double> sizing = part.sizing;
+    const nlohmann::json quality = part.report["quality"], verification = part.report["verification"];
+    lower_sizing(part, wanted, options);
+    std::string dropped;
+    uv::UVSurface next;
+    metrics::UVFidelity g;
+    std::size_t next_over = 0;
+    double next_area = 0;
+    std::vector<double> next_wanted;
+    try {
+      const bool ready = remesh_cut(part, atlas, s, to, options, true, tetgen_seconds, &next);
+      if (next.triangles.size() > budget) {
+        dropped = fmt::format("{} triangles, over the budget of {}", next.triangles.size(), budget);
+      } else {
+        if (!ready) {
+          dropped = "not simulation ready (" + part.failures.front() + ")";
+        } else {
+          g = metrics::measure_uv_fidelity(atlas, next, fo);
+          next_wanted = wanted_lengths(next, g, &next_over, &next_area);
+          if (next_area > 0.9 * over_area || g.transferred.broken_faces > f.transferred.broken_faces)
+            dropped = fmt::format("{:.1f}% of the area over the tolerance (was {:.1f}%), {} broken faces (was {})",
+                                  100 * next_area / part.area, 100 * over_area / part.area, g.transferred.broken_faces,
+                                  f.transferred.broken_faces);
+        }
+      }
+    } catch (const std::invalid_argument& e) {
+      dropped = e.what();
+    }
+    if (!dropped.empty()) {
+      part.sizing = sizing;
+      part.result = {s.points, s.triangles};
+      part.report["quality"] = quality;
+      part.report["verification"] = verification;
+      part.failures.clear();
+      r["dropped"] = fmt::format("round {}: {}", round + 1, dropped);
+      break;
+    }
+    s = std::move(next);
+    f = std::move(g);
+    over = next_over;
+    over_area = next_area;
+    wanted = std::move(next_wanted);
+    r["rounds_kept"] = ++kept;
+  }
+  r["faces_over_tolerance"] = over;
+  r["max_texels"] = f.transferred.max;
+  report["refined_uv"] = std::move(r);
 }
 
 /// Stage 2 for one part: UVs onto part.result by the chosen mode. The cut mode changes the
@@ -516,21 +643,18 @@ void transfer_part_uvs(Part& part, uv::TransferMode mode, const Mesh& tri, const
       if (part.remeshed) {
         // Remesh with the seams hard, at the part's own sizing, projecting as stage 1 did (onto
         // the source where it is trusted, else onto the isosurface).
-        RemeshOptions ro = remesh_setup(part, options, part.remesh_scale, part.contact_scale).options;
-        ro.hard_edge_tolerance = 0.1 * voxel;
         try {
-          TriangleSurface remeshed = remesh({cut.points, cut.triangles, cut.seam_edges}, ro);
           // A second cut on the remeshed surface: the vertices the remesh added take their
           // own charts, and the few triangles that now straddle a seam are split again.
-          s = uv::cut_along_seams(atlas, remeshed.points, remeshed.triangles, to);
+          done = remesh_cut(part, atlas, cut, to, options, false, tetgen_seconds, &s);
           j["cut"]["second_pass"] = {{"split_edges", s.split_edges},
                                      {"snapped_vertices", s.snapped_vertices},
                                      {"inserted_junctions", s.inserted_junctions}};
-          part.result = {s.points, s.triangles};
-          done = verify_part(part, options.run_tetgen, tetgen_seconds);
           if (!done)
             part.warnings.push_back("UV cut: the surface remeshed along the seams was not simulation ready (" +
                                     part.failures.front() + "); kept the cut without remeshing");
+          else
+            refine_uv_cut(part, atlas, s, to, fo, options, tetgen_seconds, j["cut"]);
         } catch (const std::invalid_argument& e) {
           part.warnings.push_back(std::string("UV cut: not remeshed along the seams: ") + e.what());
         }
@@ -849,16 +973,9 @@ ConvertResult convert(const Mesh& source, const ConvertOptions& options) {
     auto remesh_and_verify = [&](std::vector<std::string>& warnings, bool from_result) {
       bool ok = process(part, 1.0, 1.0, options, from_result);
       for (int round = 1; !ok && round <= 2; ++round) {
-        const auto pairs = intersecting_triangle_pairs(part.result.points, part.result.triangles);
-        if (pairs.empty()) break;
-        for (const auto& [a, b] : pairs)
-          for (Index t : {a, b}) {
-            const Index base = static_cast<Index>(part.trouble.points.size());
-            for (Index q : part.result.triangles[t]) part.trouble.points.push_back(part.result.points[q]);
-            part.trouble.triangles.push_back({base, base + 1, base + 2});
-          }
-        part.trouble_tree = std::make_unique<TriangleBVH>(part.trouble.points, part.trouble.triangles);
-        warnings.push_back(fmt::format("remeshed again, finer around {} self-intersecting triangle pairs", pairs.size()));
+        const std::size_t pairs = add_trouble(part);
+        if (pairs == 0) break;
+        warnings.push_back(fmt::format("remeshed again, finer around {} self-intersecting triangle pairs", pairs));
         ok = process(part, 1.0, 1.0, options, from_result);
         part.report["remesh"]["refined_around_self_intersections"] = round;
       }
@@ -879,7 +996,7 @@ ConvertResult convert(const Mesh& source, const ConvertOptions& options) {
       nlohmann::json dropped_because = nullptr;
       for (int round = 1; round <= 3 && off.over > 0; ++round) {
         Part::Saved before = part.save();  // a result and the sizing that made it
-        lower_sizing(part, off, options);
+        lower_sizing(part, off.wanted, options);
         std::vector<std::string> warnings;
         std::string dropped;
         OffSource next;
@@ -1111,7 +1228,8 @@ ConvertResult convert(const Mesh& source, const ConvertOptions& options) {
                        {"texture_size", options.texture_size},
                        {"texture_clamps", options.texture_clamps},
                        {"uv_compare", options.compare_uv_modes},
-                       {"snap_ratio", options.snap_ratio}};
+                       {"snap_ratio", options.snap_ratio},
+                       {"uv_tolerance", options.uv_tolerance}};
   report["parts"] = nlohmann::json::array();
   for (Part* p : kept) {
     nlohmann::json j = p->report;

@@ -55,6 +55,9 @@ struct ConvertOptions {
   std::string texture;               ///< image for parts whose material names no texture (--texture): its size counts
   bool compare_uv_modes = false;     ///< also measure nearest and island on the stage 1 surface (report uv.comparison)
   bool texture_clamps = false;       ///< UV errors without forgiving whole texture repeats (see UVFidelityOptions)
+  /// cut: where the UVs inside a triangle stray from the source's by more than this (texels),
+  /// the surface is remeshed finer (0: never).
+  double uv_tolerance = 1.0;
   double snap_ratio = 0.2;           ///< cut: snap instead of split closer than this fraction of an edge
   bool tetrahedralize = false;       ///< also build the volume mesh (--tet), one region per part
   tet::TetOptions tet;

@@ -7,7 +7,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <iterator>
 #include <limits>
+#include <map>
 #include <numeric>
 #include <queue>
 #include <stdexcept>
@@ -24,6 +26,137 @@ int corner_of(const Triangle& original, Index p, int fallback) {
   for (int k = 0; k < 3; ++k)
     if (original[k] == p) return k;
   return fallback;
+}
+
+
+/// Splits the sheets in which slits still have both sides (slits closed into loops around a
+/// handle, such as the wrap seams of a ring's tube, have no end to extend, so their sheet stays
+/// connected around the handle). The slit edges are followed in chains (between points where
+/// they branch or end); the triangles left and right of each chain seed two sides, and every
+/// triangle of the sheet joins the side it is nearest to along the sheet (multi-source Dijkstra
+/// over triangle centroids). The new borders run where UVs are continuous, like the extensions.
+/// \param edge_faces lo, hi, f, g of every two-face edge
+/// \param cuts sorted slits and extensions (edges the sheets do not connect through)
+/// \return the number of sheets after the split
+std::size_t split_sheets_at_unseparated_slits(const std::vector<Vec3>& points, const std::vector<Triangle>& triangles,
+                                              const std::vector<std::array<Index, 4>>& edge_faces,
+                                              const std::vector<std::pair<Index, Index>>& slits,
+                                              const std::vector<std::pair<Index, Index>>& cuts,
+                                              std::vector<Index>& chart, std::size_t charts) {
+  auto is_slit = [&](Index lo, Index hi) { return std::binary_search(slits.begin(), slits.end(), std::make_pair(lo, hi)); };
+  auto is_cut = [&](Index lo, Index hi) { return std::binary_search(cuts.begin(), cuts.end(), std::make_pair(lo, hi)); };
+  std::vector<std::array<Index, 4>> unseparated;
+  std::vector<char> affected(charts, 0);
+  for (const auto& e : edge_faces)
+    if (chart[e[2]] != kNone && chart[e[2]] == chart[e[3]] && is_slit(e[0], e[1])) {
+      unseparated.push_back(e);
+      affected[chart[e[2]]] = 1;
+    }
+  if (unseparated.empty()) return charts;
+  // Chains of unseparated slit edges, each walked in one direction.
+  std::vector<std::vector<Index>> at(points.size());
+  for (Index i = 0; i < unseparated.size(); ++i) {
+    at[unseparated[i][0]].push_back(i);
+    at[unseparated[i][1]].push_back(i);
+  }
+  std::vector<Index> chain_of(unseparated.size(), kNone);
+  std::vector<Index> from_point(unseparated.size(), kNone);  // the walk enters the edge here
+  Index chains = 0;
+  auto walk = [&](Index start, Index edge) {
+    const Index chain = chains++;
+    Index v = start;
+    while (edge != kNone && chain_of[edge] == kNone) {
+      chain_of[edge] = chain;
+      from_point[edge] = v;
+      v = unseparated[edge][0] == v ? unseparated[edge][1] : unseparated[edge][0];
+      Index next = kNone;
+      if (at[v].size() == 2) next = at[v][0] == edge ? at[v][1] : at[v][0];
+      edge = next;
+    }
+  };
+  for (Index v = 0; v < points.size(); ++v)
+    if (!at[v].empty() && at[v].size() != 2)
+      for (Index e : at[v])
+        if (chain_of[e] == kNone) walk(v, e);
+  for (Index e = 0; e < unseparated.size(); ++e)
+    if (chain_of[e] == kNone) walk(unseparated[e][0], e);  // closed loops
+  // Seeds: the triangle with the walked edge in its winding is on the chain's left. A triangle
+  // beside two chains (at a point where they cross) is a side of its own, so that it differs
+  // from each of its neighbours across either chain.
+  const std::size_t n = triangles.size();
+  auto has_directed = [&](Index f, Index a, Index b) {
+    for (int k = 0; k < 3; ++k)
+      if (triangles[f][k] == a && triangles[f][(k + 1) % 3] == b) return true;
+    return false;
+  };
+  std::map<Index, std::vector<Index>> beside;  // seed triangle -> sorted (2 chain + right) it lies beside
+  for (Index e = 0; e < unseparated.size(); ++e) {
+    const auto& [lo, hi, f, g] = unseparated[e];
+    const Index a = from_point[e], b = a == lo ? hi : lo;
+    const Index left = has_directed(f, a, b) ? f : g, right = left == f ? g : f;
+    beside[left].push_back(2 * chain_of[e]);
+    beside[right].push_back(2 * chain_of[e] + 1);
+  }
+  std::vector<Index> side(n, kNone);
+  std::vector<double> dist(n, std::numeric_limits<double>::infinity());
+  using Item = std::pair<double, Index>;
+  std::priority_queue<Item, std::vector<Item>, std::greater<Item>> queue;
+  std::map<std::vector<Index>, Index> side_ids;
+  for (auto& [face, sides] : beside) {
+    std::sort(sides.begin(), sides.end());
+    sides.erase(std::unique(sides.begin(), sides.end()), sides.end());
+    side[face] = side_ids.emplace(sides, static_cast<Index>(side_ids.size())).first->second;
+    dist[face] = 0;
+    queue.push({0.0, face});
+  }
+  // Every triangle of an affected sheet joins the nearest side.
+  std::vector<std::vector<Index>> neighbours(n);
+  for (const auto& [lo, hi, f, g] : edge_faces)
+    if (chart[f] != kNone && chart[f] == chart[g] && affected[chart[f]] && !is_cut(lo, hi) && !is_slit(lo, hi)) {
+      neighbours[f].push_back(g);
+      neighbours[g].push_back(f);
+    }
+  auto centroid = [&](Index f) { return (points[triangles[f][0]] + points[triangles[f][1]] + points[triangles[f][2]]) / 3.0; };
+  while (!queue.empty()) {
+    const auto [d, f] = queue.top();
+    queue.pop();
+    if (d > dist[f]) continue;
+    const Vec3 cf = centroid(f);
+    for (Index g : neighbours[f]) {
+      const double dg = d + (centroid(g) - cf).norm();
+      if (dg < dist[g]) {
+        dist[g] = dg;
+        side[g] = side[f];
+        queue.push({dg, g});
+      }
+    }
+  }
+  // The border between sides runs along source edges; a triangle that pokes into the other side
+  // (two of its neighbours there) joins it, so the border the target is cut along has no teeth.
+  for (int round = 0; round < 8; ++round) {
+    std::size_t changed = 0;
+    for (Index f = 0; f < n; ++f) {
+      if (dist[f] == 0 || neighbours[f].size() < 2) continue;  // seeds stay
+      std::map<Index, int> votes;
+      for (Index g : neighbours[f])
+        if (side[g] != side[f]) ++votes[side[g]];
+      for (const auto& [s, count] : votes)
+        if (count >= 2) {
+          side[f] = s;
+          ++changed;
+          break;
+        }
+    }
+    if (changed == 0) break;
+  }
+  // Renumber: (sheet, side) for the affected sheets, the sheet alone for the others.
+  std::map<std::pair<Index, Index>, Index> renumbered;
+  for (Index f = 0; f < n; ++f) {
+    if (chart[f] == kNone) continue;
+    const std::pair<Index, Index> key(chart[f], affected[chart[f]] ? side[f] : kNone);
+    chart[f] = renumbered.emplace(key, static_cast<Index>(renumbered.size())).first->second;
+  }
+  return renumbered.size();
 }
 
 }  // namespace
@@ -208,7 +341,10 @@ SourceAtlas::SourceAtlas(const Mesh& tri, const std::vector<Index>& parts) {
       chart_[f] = sheet_of_root[r];
     }
     charts = next;
-    // Slits whose sides still share a sheet (an extension could not separate them).
+    std::vector<std::pair<Index, Index>> cuts;
+    std::merge(slits.begin(), slits.end(), extensions.begin(), extensions.end(), std::back_inserter(cuts));
+    charts = split_sheets_at_unseparated_slits(points_, triangles_, edge_faces, slits, cuts, chart_, charts);
+    // Slits whose sides still share a sheet (neither an extension nor the split separated them).
     for (const auto& [lo, hi, f, g] : edge_faces)
       if (chart_[f] != kNone && chart_[f] == chart_[g] && std::binary_search(slits.begin(), slits.end(), std::make_pair(lo, hi)))
         ++unseparated_slit_edges_;
