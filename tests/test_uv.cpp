@@ -95,6 +95,36 @@ TEST(SourceAtlas, CubeFacesAreSixChartsMeetingAtEightJunctions) {
   EXPECT_GT(other.distance, 0.5);
 }
 
+TEST(SourceAtlas, FoldedTrianglesTurnAgainstTheirChartAndAMirroredChartIsNotFolded) {
+  // A 2x2-quad square whose middle point's UV is pulled past the right border: the triangles
+  // between it and the right column turn over; the chart's outline (its total area) does not.
+  for (const bool mirrored : {false, true}) {
+    Mesh m;
+    m.part_names = {"square"};
+    for (int y = 0; y <= 2; ++y)
+      for (int x = 0; x <= 2; ++x) {
+        m.points.emplace_back(x, y, 0);
+        const double u = (x == 1 && y == 1) ? 1.4 : x / 2.0;
+        m.uvs.emplace_back(mirrored ? 1 - u : u, y / 2.0);
+      }
+    for (Index y = 0; y < 2; ++y)
+      for (Index x = 0; x < 2; ++x) {
+        const Index q[4] = {3 * y + x, 3 * y + x + 1, 3 * (y + 1) + x + 1, 3 * (y + 1) + x};
+        m.add_face(q, q, 4, 0, kNone);
+      }
+    const uv::SourceAtlas atlas(triangulate(m), {});
+    ASSERT_EQ(atlas.num_charts(), 1u);
+    std::size_t folded = 0;
+    for (Index t = 0; t < atlas.size(); ++t) {
+      const bool against = mirrored ? atlas.uv_area2(t) > 0 : atlas.uv_area2(t) < 0;
+      EXPECT_EQ(atlas.folded(t), against) << t;
+      folded += atlas.folded(t);
+    }
+    EXPECT_GT(folded, 0u);
+    EXPECT_LT(folded, atlas.size() / 2);
+  }
+}
+
 TEST(SourceAtlas, ModesParseAndBadModesAreInputErrors) {
   EXPECT_EQ(uv::parse_transfer_mode("cut"), uv::TransferMode::cut);
   EXPECT_EQ(uv::parse_transfer_mode("island"), uv::TransferMode::island);
@@ -229,6 +259,9 @@ TEST(UVTransfer, NearestOnSpotShowsBrokenFacesAndCutRemovesAlmostAll) {
   EXPECT_LT(c["texels"]["p99"].get<double>(), 0.7);
   EXPECT_LT(c["texels"]["p50"].get<double>(), 0.25);
   EXPECT_GE(cut["parts"][0]["uv"]["cut"]["refined_uv"]["rounds_kept"].get<int>(), 1);
+  // Slivers beside the seams whose UVs turned against their host took the host's map (14
+  // flipped before), and the source's own folds are counted apart.
+  EXPECT_EQ(c["flipped_faces"].get<std::size_t>(), 0u);
   EXPECT_GE(c["density_ratio"]["inside_percent"].get<double>(), 99.0);
   EXPECT_TRUE(cut["total"]["simulation_ready"].get<bool>());
   EXPECT_TRUE(cut["parts"][0]["uv"]["cut"]["remeshed"].get<bool>());

@@ -24,6 +24,7 @@ struct FaceResult {
   int density = -1;                ///< -1 undefined, 0 inside, 1 outside
   double density_ratio = std::numeric_limits<double>::quiet_NaN();
   bool flipped = false;
+  bool over_fold = false;  ///< differs from a host that is itself folded
   std::size_t samples_without_source_uv = 0;
 };
 
@@ -69,6 +70,7 @@ nlohmann::json summary_json(const UVErrorSummary& s) {
                              {"outside", s.density_outside},
                              {"inside_percent", s.density_inside_percent()}}},
           {"flipped_faces", s.flipped_faces},
+          {"faces_over_source_folds", s.faces_over_source_folds},
           {"worst_faces", [&] {
              nlohmann::json w = nlohmann::json::array();
              for (const auto& x : s.worst)
@@ -161,7 +163,9 @@ UVFidelity measure_uv_fidelity(const uv::SourceAtlas& atlas, const uv::UVSurface
         const double ratio = (std::abs(out_uv) / out_area) / (std::abs(host_uv) / host_area);
         r.density_ratio = ratio;
         r.density = (ratio < 1 / o.density_limit || ratio > o.density_limit) ? 1 : 0;
-        r.flipped = (out_uv > 0) != (host_uv > 0);
+        const bool differs = (out_uv > 0) != (host_uv > 0);
+        r.over_fold = differs && atlas.folded(hc.triangle);
+        r.flipped = differs && !r.over_fold;
       }
     }
   });
@@ -196,6 +200,7 @@ UVFidelity measure_uv_fidelity(const uv::SourceAtlas& atlas, const uv::UVSurface
       ++into.density_faces;
       into.density_outside += r.density == 1;
       into.flipped_faces += r.flipped;
+      into.faces_over_source_folds += r.over_fold;
     }
   }
   summarize(out.transferred);
@@ -219,6 +224,7 @@ UVFidelity merge(const std::vector<UVFidelity>& parts) {
       into->density_faces += from->density_faces;
       into->density_outside += from->density_outside;
       into->flipped_faces += from->flipped_faces;
+      into->faces_over_source_folds += from->faces_over_source_folds;
       into->broken_faces += from->broken_faces;
       into->worst.insert(into->worst.end(), from->worst.begin(), from->worst.end());
     }

@@ -477,7 +477,8 @@ bool remesh_cut(Part& part, const uv::SourceAtlas& atlas, const uv::UVSurface& c
 /// the sizing field is lowered by sqrt(tolerance / error) (the interpolation error grows with the
 /// square of the length), the surface remeshed again with its seams hard and cut again: up to two
 /// rounds, each kept only when it verifies, has 10% less area over the tolerance and no more
-/// broken faces, and stays within twice the triangles. Faces off by more than 64 texels straddle a
+/// broken faces, and stays within twice the triangles (a round over that budget is tried once
+/// more with the lowering halved). Faces off by more than 64 texels straddle a
 /// seam the cut missed, which smaller triangles do not mend: they are left alone.
 /// \pre part.result is s's surface, verified; part.sizing is not empty
 void refine_uv_cut(Part& part, const uv::SourceAtlas& atlas, uv::UVSurface& s, const uv::TransferOptions& to,
@@ -513,8 +514,10 @@ void refine_uv_cut(Part& part, const uv::SourceAtlas& atlas, uv::UVSurface& s, c
   nlohmann::json r = {{"tolerance_texels", tolerance},
                       {"first_faces_over_tolerance", over},
                       {"first_max_texels", f.transferred.max},
+                      {"first_broken_faces", f.transferred.broken_faces},
                       {"rounds_kept", 0}};
   int kept = 0;
+  bool softened = false;  // this round's lengths were moved halfway back to fit the budget
   for (int round = 0; round < 2 && std::any_of(wanted.begin(), wanted.end(), [](double w) { return w > 0; }); ++round) {
     const std::vector<double> sizing = part.sizing;
     const nlohmann::json quality = part.report["quality"], verification = part.report["verification"];
@@ -527,6 +530,25 @@ void refine_uv_cut(Part& part, const uv::SourceAtlas& atlas, uv::UVSurface& s, c
     std::vector<double> next_wanted;
     try {
       const bool ready = remesh_cut(part, atlas, s, to, options, true, tetgen_seconds, &next);
+      if (next.triangles.size() > budget && !softened) {
+        // Over the budget: once more with every lowered length halfway (geometrically) back to
+        // the triangle's own.
+        part.sizing = sizing;
+        part.result = {s.points, s.triangles};
+        part.report["quality"] = quality;
+        part.report["verification"] = verification;
+        part.failures.clear();
+        for (std::size_t t = 0; t < s.triangles.size(); ++t) {
+          if (wanted[t] == 0) continue;
+          const Triangle& tri = s.triangles[t];
+          const auto& P = s.points;
+          const double length = ((P[tri[0]] - P[tri[1]]).norm() + (P[tri[1]] - P[tri[2]]).norm() + (P[tri[2]] - P[tri[0]]).norm()) / 3.0;
+          wanted[t] = std::sqrt(wanted[t] * length);
+        }
+        softened = true;
+        --round;
+        continue;
+      }
       if (next.triangles.size() > budget) {
         dropped = fmt::format("{} triangles, over the budget of {}", next.triangles.size(), budget);
       } else {
@@ -553,6 +575,8 @@ void refine_uv_cut(Part& part, const uv::SourceAtlas& atlas, uv::UVSurface& s, c
       r["dropped"] = fmt::format("round {}: {}", round + 1, dropped);
       break;
     }
+    r["softened_rounds"] = r.value("softened_rounds", 0) + (softened ? 1 : 0);
+    softened = false;
     s = std::move(next);
     f = std::move(g);
     over = next_over;
@@ -562,6 +586,7 @@ void refine_uv_cut(Part& part, const uv::SourceAtlas& atlas, uv::UVSurface& s, c
   }
   r["faces_over_tolerance"] = over;
   r["max_texels"] = f.transferred.max;
+  r["broken_faces"] = f.transferred.broken_faces;
   report["refined_uv"] = std::move(r);
 }
 
@@ -597,6 +622,9 @@ void transfer_part_uvs(Part& part, uv::TransferMode mode, const Mesh& tri, const
   // Slits the sheets could not separate: a triangle whose corners disagree with one host's map by
   // more than 8 texels straddles one.
   to.slit_jump = atlas.unseparated_slit_edges() > 0 ? 8.0 / std::max(texels[0], texels[1]) : 0.0;
+  // A UV triangle turned against its host (a sliver beside a seam) takes the host's map when
+  // that moves no corner by more than half the broken-face threshold.
+  to.flip_repair = 2.0 / std::max(texels[0], texels[1]);
   const sdf::TriangleSoup before = part.result;
   metrics::UVFidelityOptions fo;
   fo.texture_width = texels[0];

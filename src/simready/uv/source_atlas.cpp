@@ -363,6 +363,9 @@ SourceAtlas::SourceAtlas(const Mesh& tri, const std::vector<Index>& parts) {
                 (points_[t[0]] - points_[t[2]]).norm();
   }
   typical_edge_ = n ? edge_sum / (3.0 * n) : 0.0;
+  chart_uv_area2_.assign(charts, 0.0);
+  for (Index f = 0; f < n; ++f)
+    if (chart_[f] != kNone) chart_uv_area2_[chart_[f]] += uv_area2(f);
   host_.assign(n, 1);
   num_hosts_ = n;
   build_tree();
@@ -506,6 +509,12 @@ Vec2 SourceAtlas::uv_extended(Index f, const Vec3& x) const {
   const double s = (d22 * r1 - d12 * r2) / det, t2 = (d11 * r2 - d12 * r1) / det;
   const auto& u = uvs_[f];
   return u[0] + s * (u[1] - u[0]) + t2 * (u[2] - u[0]);
+}
+
+bool SourceAtlas::folded(Index f) const {
+  if (chart_[f] == kNone) return false;
+  const double own = uv_area2(f), chart = chart_uv_area2_[chart_[f]];
+  return (own > 0 && chart < 0) || (own < 0 && chart > 0);
 }
 
 double SourceAtlas::uv_area2(Index f) const {

@@ -82,6 +82,10 @@ class SourceAtlas {
   Index material(Index t) const { return material_[t]; }
   /// Signed UV area (times two) of t, counter-clockwise positive.
   double uv_area2(Index t) const;
+  /// Whether t's UV triangle turns the other way from most of its chart's UV area (a fold of
+  /// the source's own map: an output triangle there may differ from t's turn without a flip of
+  /// ours). A mirrored chart is not folded: its triangles turn the way its area does.
+  bool folded(Index t) const;
   /// Seam edges (interior edges between triangles with UVs that differ at an endpoint), between
   /// two charts or inside one (a slit).
   std::size_t seam_edges() const { return seam_edges_; }
@@ -113,6 +117,7 @@ class SourceAtlas {
   std::vector<Index> material_;
   std::vector<Vec3> normal_;
   std::vector<std::vector<Index>> chart_triangles_;
+  std::vector<double> chart_uv_area2_;  ///< per chart: sum of its triangles' signed UV areas
   std::vector<char> host_;
   std::size_t num_hosts_ = 0;
   std::size_t seam_edges_ = 0, slit_edges_ = 0, extension_edges_ = 0, unseparated_slit_edges_ = 0, islands_ = 0;

@@ -51,7 +51,8 @@ void flag_created(const SourceAtlas& atlas, UVSurface& s, const TransferOptions&
 }
 
 /// Corner UVs of every triangle from its chart (s.chart set): each corner is projected inside
-/// the chart; the slit rule may replace a triangle's corners by one host's affine map.
+/// the chart; the slit rule, and a UV triangle that would turn against its host, replace a
+/// triangle's corners by one host's affine map (the "same host primitive" rule).
 void corner_uvs_from_charts(const SourceAtlas& atlas, UVSurface& s, const TransferOptions& options) {
   const std::size_t nv = s.points.size(), nt = s.triangles.size();
   const std::vector<Vec3> normals = vertex_normals(s.points, s.triangles);
@@ -86,17 +87,42 @@ void corner_uvs_from_charts(const SourceAtlas& atlas, UVSurface& s, const Transf
       return;
     }
     for (int k = 0; k < 3; ++k) s.uvs[t][k] = slot_uv[slot_of[t][k]];
-    if (options.slit_jump <= 0) return;
     const Triangle& tri = s.triangles[t];
     const Host hc = atlas.locate(centroid(s.points, tri), face_normal(s.points, tri), s.chart[t]);
     if (!atlas.has_uv(hc.triangle)) return;
+    // A triangle whose UVs turn the other way from its host's (a sliver beside a seam whose
+    // corners were projected apart), unless the host is itself a fold of the source's map.
+    const auto& u = s.uvs[t];
+    const double turn = (u[1].x() - u[0].x()) * (u[2].y() - u[0].y()) - (u[1].y() - u[0].y()) * (u[2].x() - u[0].x());
+    const double host_turn = atlas.uv_area2(hc.triangle);
+    const bool flipped = options.flip_repair > 0 && turn != 0 && host_turn != 0 && (turn > 0) != (host_turn > 0) &&
+                         !atlas.folded(hc.triangle);
+    if (options.slit_jump <= 0 && !flipped) return;
     std::array<Vec2, 3> extended;
-    bool jump = false;
+    double moved = 0;
     for (int k = 0; k < 3; ++k) {
       extended[k] = atlas.uv_extended(hc.triangle, s.points[tri[k]]);
-      jump = jump || (extended[k] - s.uvs[t][k]).norm() > options.slit_jump;
+      moved = std::max(moved, (extended[k] - s.uvs[t][k]).norm());
     }
-    if (jump) {
+    bool repair = false;
+    if (flipped) {
+      // The host's map, unless it strays from the source inside the triangle more than the
+      // corners' own UVs do (beyond flip_repair): the centroid and the points halfway to the corners.
+      repair = moved <= options.flip_repair;
+      if (!repair) {
+        const Vec3 n = face_normal(s.points, tri);
+        double own = 0, host = 0;
+        for (int k = -1; k < 3; ++k) {
+          const Vec3 w = k < 0 ? Vec3(1, 1, 1) / 3.0 : Vec3(Vec3(1, 1, 1) / 6.0 + 0.5 * Vec3::Unit(k));
+          const Vec3 x = w[0] * s.points[tri[0]] + w[1] * s.points[tri[1]] + w[2] * s.points[tri[2]];
+          const Vec2 source = atlas.uv_at(atlas.locate(x, n, s.chart[t]));
+          own = std::max(own, (w[0] * u[0] + w[1] * u[1] + w[2] * u[2] - source).norm());
+          host = std::max(host, (w[0] * extended[0] + w[1] * extended[1] + w[2] * extended[2] - source).norm());
+        }
+        repair = host <= std::max(own, options.flip_repair);
+      }
+    }
+    if ((options.slit_jump > 0 && moved > options.slit_jump) || repair) {
       s.uvs[t] = extended;
       same_host[t] = 1;
     }

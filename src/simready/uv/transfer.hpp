@@ -51,6 +51,10 @@ struct TransferOptions {
   /// centroid's host above which the whole triangle is interpolated from that host (slits).
   /// 0 turns the rule off.
   double slit_jump = 0;
+  /// island and cut: a triangle whose UVs turn against its host's takes the host's affine map
+  /// when no corner moves by more than this (UV units; beyond, the triangle straddles a seam and
+  /// the map would smear it). 0 turns the rule off.
+  double flip_repair = 0;
   /// cut: refinement rounds (each splits every edge that still crosses a seam).
   int max_rounds = 24;
 };
