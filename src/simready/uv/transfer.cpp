@@ -88,8 +88,11 @@ void corner_uvs_from_charts(const SourceAtlas& atlas, UVSurface& s, const Transf
     }
     for (int k = 0; k < 3; ++k) s.uvs[t][k] = slot_uv[slot_of[t][k]];
     const Triangle& tri = s.triangles[t];
-    const Host hc = atlas.locate(centroid(s.points, tri), face_normal(s.points, tri), s.chart[t]);
-    if (!atlas.has_uv(hc.triangle)) return;
+    // The slit rule needs the chart's own host; the flip check only a host of the chart, and the
+    // closest one mostly is (a search restricted to a chart is slow where charts are tiny).
+    const Host hc = options.slit_jump > 0 ? atlas.locate(centroid(s.points, tri), face_normal(s.points, tri), s.chart[t])
+                                          : atlas.locate(centroid(s.points, tri), face_normal(s.points, tri));
+    if (!atlas.has_uv(hc.triangle) || atlas.chart(hc.triangle) != s.chart[t]) return;
     // A triangle whose UVs turn the other way from its host's (a sliver beside a seam whose
     // corners were projected apart), unless the host is itself a fold of the source's map.
     const auto& u = s.uvs[t];
