@@ -316,6 +316,11 @@ RemeshSetup remesh_setup(Part& part, const ConvertOptions& options, double scale
   return setup;
 }
 
+/// Mean edge length of triangle t of (points, triangles).
+double mean_edge_length(const std::vector<Vec3>& P, const Triangle& t) {
+  return ((P[t[0]] - P[t[1]]).norm() + (P[t[1]] - P[t[2]]).norm() + (P[t[2]] - P[t[0]]).norm()) / 3.0;
+}
+
 /// Where the remesh strays from the source between its vertices by more than the sizing
 /// tolerance: curvature that the isosurface rounded off (so its sizing field cannot see it), or
 /// a coarse faceted source. Only triangles whose corners lie on the source count (the others
@@ -350,8 +355,7 @@ OffSource measure_off_source(const Part& part, const ConvertOptions& options) {
       if (error <= b.tolerance) continue;
       // By sqrt(tolerance / error), the chord error's dependence on the edge length; 3/4: the
       // remesh leaves edges up to 4/3 of their target.
-      const double length = ((a - b_).norm() + (b_ - c).norm() + (c - a).norm()) / 3.0;
-      m.wanted[f] = std::max(0.5 * b.min_length, 0.75 * length * std::sqrt(b.tolerance / error));
+      m.wanted[f] = std::max(0.5 * b.min_length, 0.75 * mean_edge_length(pts, tris[f]) * std::sqrt(b.tolerance / error));
     }
   });
   m.over = static_cast<std::size_t>(std::count_if(m.wanted.begin(), m.wanted.end(), [](double w) { return w > 0; }));
@@ -478,8 +482,8 @@ bool remesh_cut(Part& part, const uv::SourceAtlas& atlas, const uv::UVSurface& c
 /// square of the length), the surface remeshed again with its seams hard and cut again: up to two
 /// rounds, each kept only when it verifies, has 10% less area over the tolerance and no more
 /// broken faces, and stays within twice the triangles (a round over that budget is tried once
-/// more with the lowering halved). Faces off by more than 64 texels straddle a
-/// seam the cut missed, which smaller triangles do not mend: they are left alone.
+/// more with the lowering halved). Faces off by more than 64 texels straddle a seam the cut
+/// missed, which smaller triangles do not mend: they are left alone.
 /// \pre part.result is s's surface, verified; part.sizing is not empty
 void refine_uv_cut(Part& part, const uv::SourceAtlas& atlas, uv::UVSurface& s, const uv::TransferOptions& to,
                    const metrics::UVFidelityOptions& fo, const ConvertOptions& options, double* tetgen_seconds,
@@ -502,8 +506,7 @@ void refine_uv_cut(Part& part, const uv::SourceAtlas& atlas, uv::UVSurface& s, c
       ++*over;
       *area += 0.5 * (P[tri[1]] - P[tri[0]]).cross(P[tri[2]] - P[tri[0]]).norm();
       if (e > 64) continue;
-      const double length = ((P[tri[0]] - P[tri[1]]).norm() + (P[tri[1]] - P[tri[2]]).norm() + (P[tri[2]] - P[tri[0]]).norm()) / 3.0;
-      wanted[t] = std::max(0.5 * min_length, 0.75 * length * std::sqrt(tolerance / e));
+      wanted[t] = std::max(0.5 * min_length, 0.75 * mean_edge_length(P, tri) * std::sqrt(tolerance / e));
     }
     return wanted;
   };
@@ -521,6 +524,13 @@ void refine_uv_cut(Part& part, const uv::SourceAtlas& atlas, uv::UVSurface& s, c
   for (int round = 0; round < 2 && std::any_of(wanted.begin(), wanted.end(), [](double w) { return w > 0; }); ++round) {
     const std::vector<double> sizing = part.sizing;
     const nlohmann::json quality = part.report["quality"], verification = part.report["verification"];
+    auto take_back = [&] {  // the part as it was before this round: s, verified
+      part.sizing = sizing;
+      part.result = {s.points, s.triangles};
+      part.report["quality"] = quality;
+      part.report["verification"] = verification;
+      part.failures.clear();
+    };
     lower_sizing(part, wanted, options);
     std::string dropped;
     uv::UVSurface next;
@@ -533,18 +543,9 @@ void refine_uv_cut(Part& part, const uv::SourceAtlas& atlas, uv::UVSurface& s, c
       if (next.triangles.size() > budget && !softened) {
         // Over the budget: once more with every lowered length halfway (geometrically) back to
         // the triangle's own.
-        part.sizing = sizing;
-        part.result = {s.points, s.triangles};
-        part.report["quality"] = quality;
-        part.report["verification"] = verification;
-        part.failures.clear();
-        for (std::size_t t = 0; t < s.triangles.size(); ++t) {
-          if (wanted[t] == 0) continue;
-          const Triangle& tri = s.triangles[t];
-          const auto& P = s.points;
-          const double length = ((P[tri[0]] - P[tri[1]]).norm() + (P[tri[1]] - P[tri[2]]).norm() + (P[tri[2]] - P[tri[0]]).norm()) / 3.0;
-          wanted[t] = std::sqrt(wanted[t] * length);
-        }
+        take_back();
+        for (std::size_t t = 0; t < s.triangles.size(); ++t)
+          if (wanted[t] > 0) wanted[t] = std::sqrt(wanted[t] * mean_edge_length(s.points, s.triangles[t]));
         softened = true;
         --round;
         continue;
@@ -567,11 +568,7 @@ void refine_uv_cut(Part& part, const uv::SourceAtlas& atlas, uv::UVSurface& s, c
       dropped = e.what();
     }
     if (!dropped.empty()) {
-      part.sizing = sizing;
-      part.result = {s.points, s.triangles};
-      part.report["quality"] = quality;
-      part.report["verification"] = verification;
-      part.failures.clear();
+      take_back();
       r["dropped"] = fmt::format("round {}: {}", round + 1, dropped);
       break;
     }
