@@ -69,6 +69,12 @@ void BM_RobustSign(benchmark::State& state, const char* relative) {
   state.counters["active_voxels"] = static_cast<double>(stats.active_voxels);
   state.counters["winding_evaluations"] = static_cast<double>(stats.winding_evaluations);
   state.counters["cap_voxels"] = static_cast<double>(stats.cap_voxels);
+  state.counters["distance_s"] = stats.distance_seconds;
+  state.counters["sign_s"] = stats.sign_seconds;
+  state.counters["caps_s"] = stats.caps_seconds;
+  state.counters["repair_s"] = stats.repair_seconds;
+  state.counters["repair_rounds"] = stats.repair_rounds;
+  state.counters["leaves_by_crossings"] = static_cast<double>(stats.leaves_by_crossings);
 }
 
 BENCHMARK_CAPTURE(BM_RawOpenVdb, spot, "classic_uv/spot_triangulated.obj")->Unit(benchmark::kMillisecond);

@@ -220,6 +220,29 @@ TEST(TriangleBvh, TrianglesWithinMatchesBruteForce) {
   }
 }
 
+TEST(TriangleBvh, TrianglesOverlappingABoxMatchBruteForce) {
+  std::mt19937 rng(6);
+  for (const Soup& s : {icosphere(3), random_soup(2000, rng)}) {
+    const TriangleBVH bvh(s.points, s.triangles);
+    for (int i = 0; i < 200; ++i) {
+      const Vec3 lo = random_point(rng, -1.2, 1.2);
+      const Vec3 hi = lo + random_point(rng, 0, 0.4);
+      std::vector<Index> found;
+      bvh.triangles_overlapping(lo, hi, found);
+      for (Index& k : found) k = bvh.ordered_triangle(k);  // leaf order -> input order
+      std::sort(found.begin(), found.end());
+      std::vector<Index> expected;
+      for (std::size_t t = 0; t < s.triangles.size(); ++t) {
+        const auto& tri = s.triangles[t];
+        const Vec3 a = s.points[tri[0]], b = s.points[tri[1]], c = s.points[tri[2]];
+        const Vec3 t_lo = a.cwiseMin(b).cwiseMin(c), t_hi = a.cwiseMax(b).cwiseMax(c);
+        if ((t_hi.array() >= lo.array()).all() && (t_lo.array() <= hi.array()).all()) expected.push_back(static_cast<Index>(t));
+      }
+      ASSERT_EQ(found, expected) << "box " << lo.transpose() << " .. " << hi.transpose();
+    }
+  }
+}
+
 TEST(TriangleBvh, DegenerateTrianglesDoNotBreakQueries) {
   // Only degenerate triangles, many sharing one centroid: coincident centroids force median splits.
   Soup s;

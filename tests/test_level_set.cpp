@@ -5,6 +5,7 @@
 #include "simready/mesh/topology.hpp"
 #include "simready/mesh/triangle_bvh.hpp"
 #include "simready/sdf/level_set.hpp"
+#include "simready/sdf/winding_number.hpp"
 #include "simready/tet/tetgen_check.hpp"
 
 #include "shapes.hpp"
@@ -195,4 +196,36 @@ TEST(Orientation, RepairsFlippedFacesInvertedShellsAndKeepsCavities) {
   // Outer sphere minus cavity plus the turned-around sphere.
   const double expected = 4.0 / 3.0 * kPi * (1.0 - 0.125 + 0.125);
   EXPECT_NEAR(enclosed_volume(all), expected, 0.05 * expected);
+}
+
+TEST(LevelSet, EveryVoxelTakesTheSideOfItsWindingNumber) {
+  // Two overlapping shells, a nested one (w = 2 inside) and an open hole: leaves away from the
+  // hole's edges are signed by line crossings, the others by evaluations and the spread, and all
+  // must agree with the winding number itself. (Flipped faces are repaired before voxelizing: the
+  // winding number has a bubble around each, which the sign is right to ignore.)
+  TriangleSoup holed = icosphere(Vec3(0.35, 0, 0), 1.0, 4);
+  std::vector<Triangle> kept;
+  for (std::size_t i = 0; i < holed.triangles.size(); ++i) {
+    Triangle t = holed.triangles[i];
+    const Vec3 c = (holed.points[t[0]] + holed.points[t[1]] + holed.points[t[2]]) / 3.0;
+    if (c.z() > 0.85) continue;
+    kept.push_back(t);
+  }
+  holed.triangles = kept;
+  const TriangleSoup soup =
+      merged(merged(holed, icosphere(Vec3(-0.35, 0.1, 0), 0.9, 4)), icosphere(Vec3(-0.35, 0.1, 0), 0.4, 3));
+  simready::sdf::VoxelizeStats stats;
+  const auto ls = simready::sdf::voxelize(soup, 0.03, 3.0, &stats);
+  EXPECT_GT(stats.leaves_by_crossings, 50u);
+  const simready::FastWindingNumber reference(soup.points, soup.triangles, 3.0);
+  std::size_t checked = 0, wrong = 0;
+  ls.for_each_active([&](const Vec3& p, double value) {
+    const double w = reference(p);
+    if (std::abs(w - 0.5) < 0.1) return;  // the approximation's error decides there
+    ++checked;
+    wrong += (value < 0) != (w > 0.5);
+  });
+  EXPECT_GT(checked, 100000u);
+  EXPECT_EQ(wrong, 0u);
+  EXPECT_LT(stats.winding_evaluations, checked / 10);
 }

@@ -373,4 +373,29 @@ void TriangleBVH::triangles_within(const Vec3& query, double radius, std::vector
   }
 }
 
+void TriangleBVH::triangles_overlapping(const Vec3& lo, const Vec3& hi, std::vector<Index>& out) const {
+  auto overlaps = [&](const Node& node) {
+    for (int k = 0; k < 3; ++k)
+      if (node.box_max[k] < lo[k] || node.box_min[k] > hi[k]) return false;
+    return true;
+  };
+  Index stack[kStackSize];
+  int top = 0;
+  const Node* nodes = nodes_.data();
+  if (overlaps(nodes[kRoot])) stack[top++] = kRoot;
+  while (top > 0) {
+    const Node& node = nodes[stack[--top]];
+    if (node.is_leaf()) {
+      for (Index k = node.first; k < node.first + node.count; ++k) {
+        const std::array<Vec3, 3>& t = ordered_corners_[k];
+        const Vec3 t_lo = t[0].cwiseMin(t[1]).cwiseMin(t[2]), t_hi = t[0].cwiseMax(t[1]).cwiseMax(t[2]);
+        if ((t_hi.array() >= lo.array()).all() && (t_lo.array() <= hi.array()).all()) out.push_back(k);
+      }
+      continue;
+    }
+    for (Index child = node.first; child < node.first + 2; ++child)
+      if (overlaps(nodes[child])) stack[top++] = child;
+  }
+}
+
 }  // namespace simready

@@ -92,6 +92,9 @@ class TriangleBVH {
 
   /// All triangles whose exact distance to \p query is <= \p radius, appended to \p out unsorted.
   void triangles_within(const Vec3& query, double radius, std::vector<Index>& out) const;
+  /// Leaf-order indices (for ordered_corners) of the triangles whose bounding box overlaps the
+  /// box [lo, hi], appended to \p out unsorted: a superset of the triangles meeting the box.
+  void triangles_overlapping(const Vec3& lo, const Vec3& hi, std::vector<Index>& out) const;
 
   const std::vector<Vec3>& points() const { return points_; }
   const std::vector<Triangle>& triangles() const { return triangles_; }

@@ -24,8 +24,18 @@
 
 namespace simready::sdf {
 
+/// What volumeToMesh gives at adaptivity 0.
+struct RawIsosurface {
+  std::vector<openvdb::Vec3s> points;
+  std::vector<openvdb::Vec3I> triangles;
+  std::vector<openvdb::Vec4I> quads;
+};
+
 struct LevelSet::Impl {
   openvdb::FloatGrid::Ptr grid;
+  /// The isosurface of grid at adaptivity 0 when voxelize already meshed it (to check it closed),
+  /// so extract_isosurface need not mesh it again; reset by everything that changes grid.
+  std::shared_ptr<const RawIsosurface> isosurface;
 };
 
 namespace {
@@ -62,15 +72,143 @@ openvdb::FloatGrid::Ptr unsigned_band(const TriangleSoup& soup, const openvdb::m
                                                           static_cast<float>(band), flags);
 }
 
-/// Signs the unsigned band by the winding number. Evaluating it at every voxel is the expensive
-/// part of robust voxelization, and mostly redundant: two neighbouring voxel centres whose
+/// Leaf origins (8^3 blocks, index space) within \p margin voxels of a loose edge of the soup: an
+/// edge whose uses in its two directions do not cancel (an open boundary, a flipped face, an odd
+/// non-manifold fan). Away from loose edges the soup is a closed chain, so its winding number is
+/// an integer plus a part that varies slowly, and it changes by exactly one across each triangle.
+std::vector<openvdb::Coord> leaves_near_loose_edges(const TriangleBVH& bvh, double voxel_size, double margin) {
+  std::vector<std::pair<std::uint64_t, int>> uses;
+  uses.reserve(3 * bvh.triangles().size());
+  for (const Triangle& t : bvh.triangles())
+    for (int k = 0; k < 3; ++k) {
+      const Index a = t[k], b = t[(k + 1) % 3];
+      if (a == b) continue;
+      const std::uint64_t key = (std::uint64_t(std::min(a, b)) << 32) | std::max(a, b);
+      uses.emplace_back(key, a < b ? 1 : -1);
+    }
+  std::sort(uses.begin(), uses.end());
+  std::vector<openvdb::Coord> leaves;
+  const std::vector<Vec3>& points = bvh.points();
+  for (std::size_t i = 0; i < uses.size();) {
+    int net = 0;
+    std::size_t j = i;
+    for (; j < uses.size() && uses[j].first == uses[i].first; ++j) net += uses[j].second;
+    if (net != 0) {
+      const Vec3& a = points[uses[i].first >> 32];
+      const Vec3& b = points[uses[i].first & 0xffffffffu];
+      const Vec3 lo = a.cwiseMin(b) / voxel_size - Vec3::Constant(margin);
+      const Vec3 hi = a.cwiseMax(b) / voxel_size + Vec3::Constant(margin);
+      auto leaf_of = [](double x) { return static_cast<int>(std::floor(x)) & ~7; };
+      for (int z = leaf_of(lo.z()); z <= leaf_of(hi.z()); z += 8)
+        for (int y = leaf_of(lo.y()); y <= leaf_of(hi.y()); y += 8)
+          for (int x = leaf_of(lo.x()); x <= leaf_of(hi.x()); x += 8) leaves.emplace_back(x, y, z);
+    }
+    i = j;
+  }
+  std::sort(leaves.begin(), leaves.end());
+  leaves.erase(std::unique(leaves.begin(), leaves.end()), leaves.end());
+  return leaves;
+}
+
+/// The winding numbers at the voxel centres of one 8^3 leaf, from one evaluation and the signed
+/// crossings of axis-parallel lines through the leaf with the soup: w changes by -1 where a line
+/// leaves through a triangle's front side and by +1 where it enters through it (Jacobson et al.
+/// 2013: the solid angle of a triangle jumps by 4 pi across it), so w at every centre is w at the
+/// anchor plus the crossings on the path anchor -> z -> y -> x. The path is exact for a closed
+/// chain; near open boundaries the smooth part of w drifts, which is why the caller keeps this to
+/// leaves away from loose edges and checks a second evaluation at the far end of the paths.
+class LeafCrossings {
+ public:
+  /// \p corners: the triangles meeting the leaf, in index space (voxel units).
+  LeafCrossings(const openvdb::Coord& origin, std::vector<std::array<Vec3, 3>> corners)
+      : origin_(origin), corners_(std::move(corners)) {}
+
+  /// w at the 512 centres (x fastest) given w at local (ax, ay, az); false when a line passes
+  /// within rounding of a triangle's edge or a crossing lands on a centre (the count would be a
+  /// guess there).
+  bool propagate(int ax, int ay, int az, double w_anchor, std::array<double, 512>& w) {
+    auto at = [](int x, int y, int z) { return (z * 8 + y) * 8 + x; };
+    // z through the anchor's column, then y through every (ax, *, z), then x through every (*, y, z).
+    std::array<double, 8> line;
+    if (!along(2, origin_.x() + ax, origin_.y() + ay, origin_.z(), az, w_anchor, line)) return false;
+    for (int z = 0; z < 8; ++z) w[at(ax, ay, z)] = line[z];
+    for (int z = 0; z < 8; ++z) {
+      if (!along(1, origin_.z() + z, origin_.x() + ax, origin_.y(), ay, w[at(ax, ay, z)], line)) return false;
+      for (int y = 0; y < 8; ++y) w[at(ax, y, z)] = line[y];
+    }
+    for (int z = 0; z < 8; ++z)
+      for (int y = 0; y < 8; ++y) {
+        if (!along(0, origin_.y() + y, origin_.z() + z, origin_.x(), ax, w[at(ax, y, z)], line)) return false;
+        for (int x = 0; x < 8; ++x) w[at(x, y, z)] = line[x];
+      }
+    return true;
+  }
+
+ private:
+  /// w at the 8 centres of the line along \p axis through (u, v) (the other two index
+  /// coordinates, in cyclic order after axis), starting at index coordinate first, given w at
+  /// local position start.
+  bool along(int axis, double u, double v, int first, int start, double w_start, std::array<double, 8>& out) {
+    const int ia = axis, iu = (axis + 1) % 3, iv = (axis + 2) % 3;
+    crossings_.clear();
+    for (const auto& t : corners_) {
+      const double u0 = t[0][iu], u1 = t[1][iu], u2 = t[2][iu];
+      const double v0 = t[0][iv], v1 = t[1][iv], v2 = t[2][iv];
+      if (std::max({u0, u1, u2}) < u || std::min({u0, u1, u2}) > u) continue;
+      if (std::max({v0, v1, v2}) < v || std::min({v0, v1, v2}) > v) continue;
+      // Edge functions of (u, v) against the projected triangle; their common sign is the side
+      // the line passes the triangle's front from.
+      const double e0 = (u1 - u0) * (v - v0) - (v1 - v0) * (u - u0);
+      const double e1 = (u2 - u1) * (v - v1) - (v2 - v1) * (u - u1);
+      const double e2 = (u0 - u2) * (v - v2) - (v0 - v2) * (u - u2);
+      const double l0 = std::hypot(u1 - u0, v1 - v0), l1 = std::hypot(u2 - u1, v2 - v1), l2 = std::hypot(u0 - u2, v0 - v2);
+      constexpr double kEdge = 1e-7;  // voxels: closer to an edge than this is a tie
+      const bool near0 = std::abs(e0) <= kEdge * l0, near1 = std::abs(e1) <= kEdge * l1, near2 = std::abs(e2) <= kEdge * l2;
+      const bool positive = (e0 > 0 || near0) && (e1 > 0 || near1) && (e2 > 0 || near2);
+      const bool negative = (e0 < 0 || near0) && (e1 < 0 || near1) && (e2 < 0 || near2);
+      if (!positive && !negative) continue;  // clearly outside the projection
+      if (near0 || near1 || near2) return false;
+      // The crossing's coordinate along the axis, from the triangle's plane.
+      const Vec3 n = (t[1] - t[0]).cross(t[2] - t[0]);
+      if (n[ia] == 0) return false;
+      const double at = t[0][ia] - (n[iu] * (u - t[0][iu]) + n[iv] * (v - t[0][iv])) / n[ia];
+      if (std::abs(at - std::round(at)) < kEdge) return false;
+      // Moving along +axis through a front side facing +axis leaves the inside: w drops by one.
+      crossings_.emplace_back(at, n[ia] > 0 ? -1 : 1);
+    }
+    for (int k = 0; k < 8; ++k) {
+      double w = w_start;
+      const double from = first + start, to = first + k;
+      for (const auto& [at, jump] : crossings_) {
+        if (k > start && at > from && at < to) w += jump;
+        if (k < start && at > to && at < from) w -= jump;
+      }
+      out[k] = w;
+    }
+    return true;
+  }
+
+  openvdb::Coord origin_;
+  std::vector<std::array<Vec3, 3>> corners_;
+  std::vector<std::pair<double, int>> crossings_;
+};
+
+/// Signs the unsigned band by the winding number.
+///
+/// In a leaf away from loose edges, w at every voxel follows from one evaluation and the signed
+/// crossings of lines through the leaf (LeafCrossings), checked by a second evaluation; a voxel
+/// whose w comes out within 0.2 of the threshold is evaluated itself.
+///
+/// Elsewhere the sign is evaluated only where it is needed. Two neighbouring voxel centres whose
 /// distances to the mesh add up to at least the voxel size have no mesh between them, so they
 /// share a side. Voxels closer than half a voxel to the mesh are evaluated (in parallel); the sign
 /// then spreads breadth-first to the others through such surface-free steps, and any voxel the
 /// spread cannot reach is evaluated too. (Caps over holes, where the side changes away from the
 /// mesh, are recomputed afterwards by activate_caps.)
-/// \return the number of winding-number evaluations.
-std::size_t sign_band(openvdb::FloatGrid& grid, const FastWindingNumber& winding, double voxel_size) {
+/// \return the number of winding-number evaluations; \p leaves_by_crossings receives the number of
+/// leaves signed by crossings.
+std::size_t sign_band(openvdb::FloatGrid& grid, const FastWindingNumber& winding, double voxel_size,
+                      std::size_t* leaves_by_crossings) {
   const float tiny = static_cast<float>(1e-6 * voxel_size);  // no voxel exactly on the isovalue
   // Two neighbours can have the mesh between them when their distances add up to at most the
   // spacing; exactly the spacing for a face parallel to the grid between them, which float
@@ -78,43 +216,106 @@ std::size_t sign_band(openvdb::FloatGrid& grid, const FastWindingNumber& winding
   const float near = static_cast<float>(1.1 * voxel_size);
   const float evaluate_below = static_cast<float>(0.5 * voxel_size);  // pins the side next to the mesh
   const openvdb::math::Transform& xform = grid.constTransform();
-  auto side_at = [&](const openvdb::Coord& ijk) {
+  const TriangleBVH& bvh = winding.hierarchy();
+  auto winding_at = [&](const openvdb::Coord& ijk) {
     const openvdb::Vec3d w = xform.indexToWorld(ijk);
-    return winding(Vec3(w.x(), w.y(), w.z())) > 0.5 ? -1.0f : 1.0f;
+    return winding(Vec3(w.x(), w.y(), w.z()));
   };
+  auto side_at = [&](const openvdb::Coord& ijk) { return winding_at(ijk) > 0.5 ? -1.0f : 1.0f; };
+  // Within 3 voxels of a loose edge the smooth part of w turns around the edge within a leaf.
+  const std::vector<openvdb::Coord> loose = leaves_near_loose_edges(bvh, voxel_size, 3.0);
   // Unknown voxels are marked in a mask grid with the band's topology.
   openvdb::BoolGrid::Ptr unknown = openvdb::BoolGrid::create(false);
   unknown->setTransform(grid.transform().copy());
   unknown->tree().topologyUnion(grid.tree());
-  std::atomic<std::size_t> evaluations{0};
+  std::atomic<std::size_t> evaluations{0}, crossed{0};
+  std::vector<openvdb::Coord> queue;  // known voxels the spread starts from
   {
     openvdb::tree::LeafManager<openvdb::FloatTree> leaves(grid.tree());
-    leaves.foreach([&](openvdb::FloatTree::LeafNodeType& leaf, std::size_t) {
+    std::vector<char> by_crossings(leaves.leafCount(), 0);
+    leaves.foreach([&](openvdb::FloatTree::LeafNodeType& leaf, std::size_t leaf_index) {
       std::size_t count = 0;
-      for (auto it = leaf.beginValueOn(); it; ++it) {
-        const float distance = std::max(std::abs(*it), tiny);
-        if (distance < evaluate_below) {
-          it.setValue(side_at(it.getCoord()) * distance);
-          ++count;
-        } else {
-          it.setValue(distance);
+      auto* mask = unknown->tree().probeLeaf(leaf.origin());
+      const openvdb::Coord origin = leaf.origin();
+      // Signs by crossings, when the leaf needs evaluations at all and is away from loose edges.
+      bool needs = false;
+      for (auto it = leaf.cbeginValueOn(); it && !needs; ++it) needs = std::abs(*it) < evaluate_below;
+      bool done = false;
+      if (needs && !std::binary_search(loose.begin(), loose.end(), origin)) {
+        const Vec3 lo = Vec3(origin.x(), origin.y(), origin.z()) * voxel_size;
+        const Vec3 hi = lo + Vec3::Constant(7 * voxel_size);
+        std::vector<Index> hits;
+        bvh.triangles_overlapping(lo - Vec3::Constant(1e-9 * voxel_size), hi + Vec3::Constant(1e-9 * voxel_size), hits);
+        std::vector<std::array<Vec3, 3>> corners;
+        corners.reserve(hits.size());
+        for (Index k : hits) {
+          const auto& c = bvh.ordered_corners(k);
+          corners.push_back({c[0] / voxel_size, c[1] / voxel_size, c[2] / voxel_size});
+        }
+        // Anchor: the active voxel farthest from the mesh (w best defined); check: the active
+        // voxel farthest from the anchor along the paths.
+        openvdb::Coord anchor = origin, check = origin;
+        float best = -1;
+        for (auto it = leaf.cbeginValueOn(); it; ++it)
+          if (std::abs(*it) > best) best = std::abs(*it), anchor = it.getCoord();
+        int farthest = -1;
+        for (auto it = leaf.cbeginValueOn(); it; ++it) {
+          const openvdb::Coord d = it.getCoord() - anchor;
+          const int steps = std::abs(d.x()) + std::abs(d.y()) + std::abs(d.z());
+          if (steps > farthest) farthest = steps, check = it.getCoord();
+        }
+        LeafCrossings lines(origin, std::move(corners));
+        std::array<double, 512> w;
+        const openvdb::Coord a = anchor - origin;
+        const double w_anchor = winding_at(anchor);
+        count += 2;
+        if (lines.propagate(a.x(), a.y(), a.z(), w_anchor, w)) {
+          const openvdb::Coord c = check - origin;
+          if (std::abs(w[(c.z() * 8 + c.y()) * 8 + c.x()] - winding_at(check)) < 0.1) {
+            for (auto it = leaf.beginValueOn(); it; ++it) {
+              const float distance = std::max(std::abs(*it), tiny);
+              const openvdb::Coord l = it.getCoord() - origin;
+              double wv = w[(l.z() * 8 + l.y()) * 8 + l.x()];
+              if (std::abs(wv - 0.5) < 0.2) wv = winding_at(it.getCoord()), ++count;
+              it.setValue(wv > 0.5 ? -distance : distance);
+              if (mask) mask->setValueOff(it.pos());
+            }
+            done = true;
+            by_crossings[leaf_index] = 1;
+            ++crossed;
+          }
+        }
+      }
+      if (!done) {
+        for (auto it = leaf.beginValueOn(); it; ++it) {
+          const float distance = std::max(std::abs(*it), tiny);
+          if (distance < evaluate_below) {
+            it.setValue(side_at(it.getCoord()) * distance);
+            if (mask) mask->setValueOff(it.pos());
+            ++count;
+          } else {
+            it.setValue(distance);
+          }
         }
       }
       evaluations += count;
     });
-    openvdb::tree::LeafManager<openvdb::BoolTree> masks(unknown->tree());
-    auto values = grid.getConstAccessor();
-    masks.foreach([&](openvdb::BoolTree::LeafNodeType& leaf, std::size_t) {
-      auto reader = grid.getConstAccessor();
-      for (auto it = leaf.beginValueOn(); it; ++it)
-        if (std::abs(reader.getValue(it.getCoord())) < evaluate_below) it.setValueOff();
-    });
-    (void)values;
+    // Seeds in leaf order, so the spread (first come, first served) is deterministic: the voxels
+    // evaluated, and the faces of leaves signed by crossings (their insides are all known).
+    for (std::size_t i = 0; i < leaves.leafCount(); ++i) {
+      const auto& leaf = leaves.leaf(i);
+      for (auto it = leaf.cbeginValueOn(); it; ++it) {
+        if (by_crossings[i]) {
+          const openvdb::Coord l = it.getCoord() - leaf.origin();
+          if (l.x() == 0 || l.x() == 7 || l.y() == 0 || l.y() == 7 || l.z() == 0 || l.z() == 7) queue.push_back(it.getCoord());
+        } else if (std::abs(*it) < evaluate_below) {
+          queue.push_back(it.getCoord());
+        }
+      }
+    }
   }
-  // Breadth-first spread from the evaluated voxels.
-  std::vector<openvdb::Coord> queue;
-  for (auto it = grid.cbeginValueOn(); it; ++it)
-    if (std::abs(*it) < evaluate_below) queue.push_back(it.getCoord());
+  if (leaves_by_crossings) *leaves_by_crossings = crossed;
+  // Breadth-first spread from the known voxels.
   auto value = grid.getAccessor();
   auto mask = unknown->getAccessor();
   const openvdb::Coord steps[6] = {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1}};
@@ -271,17 +472,20 @@ std::size_t activate_blocks(openvdb::FloatGrid& grid, const std::vector<openvdb:
   return added;
 }
 
+std::shared_ptr<const RawIsosurface> mesh_isosurface(const openvdb::FloatGrid& grid) {
+  auto mesh = std::make_shared<RawIsosurface>();
+  openvdb::tools::volumeToMesh(grid, mesh->points, mesh->triangles, mesh->quads, 0.0, 0.0);
+  return mesh;
+}
+
 /// Origins of the 8^3 blocks (and their neighbours) holding an open edge of the isosurface.
-std::vector<openvdb::Coord> blocks_around_open_edges(const openvdb::FloatGrid& grid) {
-  std::vector<openvdb::Vec3s> points;
-  std::vector<openvdb::Vec3I> triangles;
-  std::vector<openvdb::Vec4I> quads;
-  openvdb::tools::volumeToMesh(grid, points, triangles, quads, 0.0, 0.0);
+std::vector<openvdb::Coord> blocks_around_open_edges(const openvdb::FloatGrid& grid, const RawIsosurface& mesh) {
+  const auto& points = mesh.points;
   std::vector<std::pair<Index, Index>> edges;
   auto add = [&](Index a, Index b) { edges.emplace_back(std::min(a, b), std::max(a, b)); };
-  for (const auto& t : triangles)
+  for (const auto& t : mesh.triangles)
     for (int k = 0; k < 3; ++k) add(t[k], t[(k + 1) % 3]);
-  for (const auto& q : quads)
+  for (const auto& q : mesh.quads)
     for (int k = 0; k < 4; ++k) add(q[k], q[(k + 1) % 4]);
   std::sort(edges.begin(), edges.end());
   std::vector<openvdb::Coord> blocks;
@@ -326,7 +530,21 @@ double LevelSet::enclosed_volume() const {
   return openvdb::tools::levelSetVolume(*impl->grid, true);
 }
 
-LevelSet LevelSet::copy() const { return wrap(impl->grid ? impl->grid->deepCopy() : nullptr); }
+void LevelSet::for_each_active(const std::function<void(const Vec3& position, double value)>& visit) const {
+  if (!impl->grid) return;
+  const openvdb::math::Transform& xform = impl->grid->constTransform();
+  for (auto it = impl->grid->cbeginValueOn(); it; ++it) {
+    if (!it.isVoxelValue()) continue;
+    const openvdb::Vec3d w = xform.indexToWorld(it.getCoord());
+    visit(Vec3(w.x(), w.y(), w.z()), *it);
+  }
+}
+
+LevelSet LevelSet::copy() const {
+  LevelSet out = wrap(impl->grid ? impl->grid->deepCopy() : nullptr);
+  out.impl->isosurface = impl->isosurface;
+  return out;
+}
 
 LevelSet voxelize(const TriangleSoup& soup, double voxel_size, double band_voxels, VoxelizeStats* stats) {
   initialize_openvdb();
@@ -335,21 +553,32 @@ LevelSet voxelize(const TriangleSoup& soup, double voxel_size, double band_voxel
   openvdb::FloatGrid::Ptr grid = unsigned_band(soup, *xform, band_voxels, false);
   const double distance_seconds = seconds_since(t0);
 
-  // Sign from the winding number where the surface may pass between neighbouring voxels (closer
-  // than one voxel to the mesh), in parallel over leaves; see sign_band for the rest.
+  // Sign from the winding number: by line crossings from one evaluation per leaf away from loose
+  // edges, by evaluations next to the mesh and a spread elsewhere (sign_band).
   t0 = Clock::now();
   const FastWindingNumber winding(soup.points, soup.triangles);
-  const std::size_t evaluated = sign_band(*grid, winding, voxel_size);
+  std::size_t leaves_by_crossings = 0;
+  const std::size_t evaluated = sign_band(*grid, winding, voxel_size, &leaves_by_crossings);
+  const auto caps_start = Clock::now();
   const std::size_t cap_voxels = activate_caps(*grid, soup, winding, voxel_size, band_voxels);
   grid->setGridClass(openvdb::GRID_LEVEL_SET);
   // Inactive tiles and voxels take the sign of the band around them.
   openvdb::tools::signedFloodFill(grid->tree());
   // Where the isosurface still ends (a cap the lattice missed, passing next to inactive voxels),
   // activate the blocks around its open edges and try again.
+  const double caps_seconds = seconds_since(caps_start);
+  const auto repair_start = Clock::now();
   std::size_t repair_voxels = 0;
+  int repair_rounds = 0;
+  std::shared_ptr<const RawIsosurface> closed;  // the isosurface, once it has no open edge
   for (int round = 0; round < 6; ++round) {
-    const std::vector<openvdb::Coord> blocks = blocks_around_open_edges(*grid);
-    if (blocks.empty()) break;
+    auto mesh = mesh_isosurface(*grid);
+    const std::vector<openvdb::Coord> blocks = blocks_around_open_edges(*grid, *mesh);
+    if (blocks.empty()) {
+      closed = std::move(mesh);
+      break;
+    }
+    ++repair_rounds;
     repair_voxels += activate_blocks(*grid, blocks, winding, voxel_size, band_voxels);
     openvdb::tools::signedFloodFill(grid->tree());
   }
@@ -358,10 +587,16 @@ LevelSet voxelize(const TriangleSoup& soup, double voxel_size, double band_voxel
     stats->active_voxels = grid->activeVoxelCount();
     stats->distance_seconds = distance_seconds;
     stats->sign_seconds = sign_seconds;
+    stats->caps_seconds = caps_seconds;
+    stats->repair_seconds = seconds_since(repair_start);
+    stats->repair_rounds = repair_rounds;
+    stats->leaves_by_crossings = leaves_by_crossings;
     stats->cap_voxels = cap_voxels + repair_voxels;
     stats->winding_evaluations = evaluated;
   }
-  return wrap(grid);
+  LevelSet level_set = wrap(grid);
+  level_set.impl->isosurface = std::move(closed);
+  return level_set;
 }
 
 LevelSet voxelize_with_flood_fill_sign(const TriangleSoup& soup, double voxel_size, double band_voxels) {
@@ -409,11 +644,13 @@ openvdb::FloatGrid::Ptr matched_copy(const openvdb::FloatGrid& a, const openvdb:
 void csg_union(LevelSet& a, const LevelSet& b) {
   auto other = matched_copy(*a.impl->grid, *b.impl->grid);
   openvdb::tools::csgUnion(*a.impl->grid, *other);
+  a.impl->isosurface.reset();
 }
 
 void csg_intersection(LevelSet& a, const LevelSet& b) {
   auto other = matched_copy(*a.impl->grid, *b.impl->grid);
   openvdb::tools::csgIntersection(*a.impl->grid, *other);
+  a.impl->isosurface.reset();
 }
 
 void csg_difference(LevelSet& a, const LevelSet& b, double clearance) {
@@ -427,6 +664,7 @@ void csg_difference(LevelSet& a, const LevelSet& b, double clearance) {
     });
   }
   openvdb::tools::csgDifference(*a.impl->grid, *other);
+  a.impl->isosurface.reset();
 }
 
 void rebuild(LevelSet& level_set, double band_voxels) {
@@ -435,15 +673,21 @@ void rebuild(LevelSet& level_set, double band_voxels) {
   openvdb::FloatGrid::Ptr rebuilt = openvdb::tools::levelSetRebuild(*level_set.impl->grid, 0.0f, band, band);
   rebuilt->setGridClass(openvdb::GRID_LEVEL_SET);
   level_set.impl->grid = rebuilt;
+  level_set.impl->isosurface.reset();
 }
 
 TriangleSoup extract_isosurface(const LevelSet& level_set, double adaptivity) {
   TriangleSoup soup;
   if (!level_set.impl->grid) return soup;
-  std::vector<openvdb::Vec3s> points;
-  std::vector<openvdb::Vec3I> triangles;
-  std::vector<openvdb::Vec4I> quads;
-  openvdb::tools::volumeToMesh(*level_set.impl->grid, points, triangles, quads, 0.0, adaptivity);
+  std::shared_ptr<const RawIsosurface> mesh = level_set.impl->isosurface;
+  if (adaptivity != 0.0 || !mesh) {
+    auto fresh = std::make_shared<RawIsosurface>();
+    openvdb::tools::volumeToMesh(*level_set.impl->grid, fresh->points, fresh->triangles, fresh->quads, 0.0, adaptivity);
+    mesh = std::move(fresh);
+  }
+  const auto& points = mesh->points;
+  const auto& triangles = mesh->triangles;
+  const auto& quads = mesh->quads;
   soup.points.reserve(points.size());
   for (const auto& p : points) soup.points.emplace_back(p.x(), p.y(), p.z());
   soup.triangles.reserve(triangles.size() + 2 * quads.size());

@@ -29,6 +29,9 @@ class LevelSet {
   double enclosed_volume() const;
   /// A deep copy (CSG consumes its operands).
   LevelSet copy() const;
+  /// Calls \p visit with the world position and value of every active voxel (for checks and
+  /// diagnostics; serial).
+  void for_each_active(const std::function<void(const Vec3& position, double value)>& visit) const;
 
   struct Impl;
   std::unique_ptr<Impl> impl;
@@ -44,6 +47,10 @@ struct VoxelizeStats {
   std::size_t active_voxels = 0;
   double distance_seconds = 0;  ///< OpenVDB unsigned narrow band
   double sign_seconds = 0;      ///< winding-number sign, caps included
+  double caps_seconds = 0;      ///< of sign_seconds: the search for caps over holes
+  double repair_seconds = 0;    ///< of sign_seconds: the rounds closing open edges of the isosurface
+  int repair_rounds = 0;
+  std::size_t leaves_by_crossings = 0;  ///< 8^3 leaves signed from line crossings, not evaluations
   std::size_t winding_evaluations = 0;  ///< voxels whose side was computed, not inferred
   std::size_t cap_voxels = 0;   ///< voxels added where the implied surface runs far from the mesh (holes)
 };
