@@ -223,6 +223,57 @@ TEST(SourceAtlas, CutFindsAChartInsideATriangleWhoseCornersShareAnother) {
   EXPECT_LT(f.transferred.p95, 0.5);
 }
 
+TEST(UVFidelity, DensityIsJudgedAgainstTheHostsUnderTheFaceAndNotBelowTheTexel) {
+  // One chart over the unit square in z = 0 as three strips along x; the middle strip
+  // (x in [0.49, 0.51]) is compressed 20 times in u, as a sliver of a real atlas can be.
+  Mesh m;
+  m.part_names = {"strip"};
+  const double xs[4] = {0, 0.49, 0.51, 1};
+  auto u_of = [](double x) { return x <= 0.49 ? 0.1 * x : x <= 0.51 ? 0.049 + 0.005 * (x - 0.49) : 0.0491 + 0.1 * (x - 0.51); };
+  for (int j = 0; j < 2; ++j)
+    for (double x : xs) {
+      m.points.emplace_back(x, j, 0.0);
+      m.uvs.emplace_back(u_of(x), 0.1 * j);
+    }
+  for (Index i = 0; i < 3; ++i) {
+    const Index q[4] = {i, i + 1, i + 5, i + 4};
+    m.add_face(q, q, 4, 0, kNone);
+  }
+  const uv::SourceAtlas atlas(triangulate(m), {});
+  // Three target faces, their corners' UVs the source's: a large one whose centroid lies in the
+  // compressed strip, the same with its UVs stretched 3 times about its centroid, and a tiny
+  // stretched one (under 1 texel^2 of UV area at 1024^2).
+  uv::UVSurface target;
+  auto add = [&](const std::array<Vec3, 3>& corners, double stretch) {
+    const Index first = static_cast<Index>(target.points.size());
+    std::array<Vec2, 3> uv;
+    for (int k = 0; k < 3; ++k) {
+      target.points.push_back(corners[k]);
+      uv[k] = atlas.uv_at(atlas.locate(corners[k]));
+    }
+    const Vec2 centre = (uv[0] + uv[1] + uv[2]) / 3.0;
+    for (Vec2& x : uv) x = centre + stretch * (x - centre);
+    target.triangles.push_back({first, first + 1, first + 2});
+    target.uvs.push_back(uv);
+    target.chart.push_back(0);
+    target.created.push_back(0);
+  };
+  add({Vec3(0.2, 0.2, 0), Vec3(0.75, 0.2, 0), Vec3(0.55, 0.8, 0)}, 1.0);
+  add({Vec3(0.2, 0.2, 0), Vec3(0.75, 0.2, 0), Vec3(0.55, 0.8, 0)}, 3.0);
+  add({Vec3(0.1, 0.1, 0), Vec3(0.104, 0.1, 0), Vec3(0.1, 0.104, 0)}, 3.0);
+  metrics::UVFidelityOptions fo;
+  fo.texture_width = fo.texture_height = 1024;
+  fo.match_tolerance = 1e-3;
+  const metrics::UVFidelity f = metrics::measure_uv_fidelity(atlas, target, fo);
+  // Against the strip under its centroid alone the first face would be 19 times too dense.
+  EXPECT_NEAR(f.faces[0].density_ratio, 1.0, 0.2);
+  EXPECT_GT(f.faces[1].density_ratio, 8.0);
+  EXPECT_EQ(f.transferred.density_faces, 2u);
+  EXPECT_EQ(f.transferred.density_outside, 1u);
+  EXPECT_EQ(f.transferred.density_sub_texel, 1u);
+  EXPECT_GT(f.faces[2].density_ratio, 8.0);
+}
+
 TEST(Textures, SizesOfPngAndJpegAndTheMaterialsThatUseThem) {
   const auto png = image_size(std::string(SIMREADY_EXAMPLES_DIR) + "/capsules_checker.png");
   ASSERT_TRUE(png.has_value());
@@ -262,7 +313,7 @@ TEST(UVTransfer, NearestOnSpotShowsBrokenFacesAndCutRemovesAlmostAll) {
   // Slivers beside the seams whose UVs turned against their host took the host's map (14
   // flipped before), and the source's own folds are counted apart.
   EXPECT_EQ(c["flipped_faces"].get<std::size_t>(), 0u);
-  EXPECT_GE(c["density_ratio"]["inside_percent"].get<double>(), 99.0);
+  EXPECT_GE(c["density_ratio"]["inside_percent"].get<double>(), 99.8);  // 99.90 measured
   EXPECT_TRUE(cut["total"]["simulation_ready"].get<bool>());
   EXPECT_TRUE(cut["parts"][0]["uv"]["cut"]["remeshed"].get<bool>());
 }

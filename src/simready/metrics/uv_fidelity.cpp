@@ -21,7 +21,7 @@ struct FaceResult {
   std::vector<float> errors;
   float max_error = 0;
   bool over_no_uv_source = false;  ///< the face's centroid lies on the source's no-UV region
-  int density = -1;                ///< -1 undefined, 0 inside, 1 outside
+  int density = -1;                ///< -1 undefined, 0 inside, 1 outside, 2 finer than the texture shows
   double density_ratio = std::numeric_limits<double>::quiet_NaN();
   bool flipped = false;
   bool over_fold = false;  ///< differs from a host that is itself folded
@@ -68,6 +68,7 @@ nlohmann::json summary_json(const UVErrorSummary& s) {
           {"broken_faces_percent", s.broken_percent()},
           {"density_ratio", {{"faces", s.density_faces},
                              {"outside", s.density_outside},
+                             {"sub_texel_faces", s.density_sub_texel},
                              {"inside_percent", s.density_inside_percent()}}},
           {"flipped_faces", s.flipped_faces},
           {"faces_over_source_folds", s.faces_over_source_folds},
@@ -121,10 +122,21 @@ UVFidelity measure_uv_fidelity(const uv::SourceAtlas& atlas, const uv::UVSurface
         }
         bary.emplace_back(1 - x - y, x, y);
       }
+      double host_density_sum = 0;  // |UV area| / area of the host under each sample
+      int host_density_count = 0;
       for (const Vec3& w : bary) {
         const Vec3 p = w[0] * a + w[1] * b + w[2] * c;
         const Vec2 uv_out = w[0] * u[0] + w[1] * u[1] + w[2] * u[2];
         const uv::Host h = atlas.locate(p, n);
+        if (atlas.has_uv(h.triangle)) {
+          const Triangle& ht = atlas.triangles()[h.triangle];
+          const double host_area2 =
+              (atlas.points()[ht[1]] - atlas.points()[ht[0]]).cross(atlas.points()[ht[2]] - atlas.points()[ht[0]]).norm();
+          if (host_area2 > 0) {
+            host_density_sum += std::abs(atlas.uv_area2(h.triangle)) / host_area2;
+            ++host_density_count;
+          }
+        }
         near.clear();
         atlas.hosts_within(p, h.distance + o.match_tolerance, near);
         // Source faces facing the other way (the far side of a thin sheet) match only when no
@@ -149,20 +161,25 @@ UVFidelity measure_uv_fidelity(const uv::SourceAtlas& atlas, const uv::UVSurface
         r.errors.push_back(static_cast<float>(best));
         r.max_error = std::max(r.max_error, static_cast<float>(best));
       }
-      // Density and orientation against the host of the centroid.
+      // Density against the hosts under the samples: a face covering several source triangles
+      // whose UV densities differ (a compressed sliver of the source beside a normal one) should
+      // carry their mean, which the one host under its centroid does not tell. Orientation
+      // against the host of the centroid.
       const uv::Host hc = atlas.locate((a + b + c) / 3.0, n);
       if (!atlas.has_uv(hc.triangle)) {
         r.over_no_uv_source = true;
         continue;
       }
-      const Triangle& ht = atlas.triangles()[hc.triangle];
-      const double host_area = (atlas.points()[ht[1]] - atlas.points()[ht[0]]).cross(atlas.points()[ht[2]] - atlas.points()[ht[0]]).norm();
       const double host_uv = atlas.uv_area2(hc.triangle), out_uv = uv_area2(u), out_area = 2 * area[t];
+      const double host_density = host_density_count ? host_density_sum / host_density_count : 0.0;
       const double tiny = 1e-12;
-      if (host_area > 0 && out_area > 0 && std::abs(host_uv) > tiny * host_area && std::abs(out_uv) > tiny * out_area) {
-        const double ratio = (std::abs(out_uv) / out_area) / (std::abs(host_uv) / host_area);
+      if (out_area > 0 && host_density > tiny && std::abs(host_uv) > 0 && std::abs(out_uv) > tiny * out_area) {
+        const double ratio = (std::abs(out_uv) / out_area) / host_density;
         r.density_ratio = ratio;
-        r.density = (ratio < 1 / o.density_limit || ratio > o.density_limit) ? 1 : 0;
+        const double texels2 = 0.5 * o.texture_width * o.texture_height;  // per unit of uv_area2
+        const bool sub_texel = std::abs(out_uv) * texels2 < o.density_min_texels2 &&
+                               host_density * out_area * texels2 < o.density_min_texels2;
+        r.density = sub_texel ? 2 : (ratio < 1 / o.density_limit || ratio > o.density_limit) ? 1 : 0;
         const bool differs = (out_uv > 0) != (host_uv > 0);
         r.over_fold = differs && atlas.folded(hc.triangle);
         r.flipped = differs && !r.over_fold;
@@ -197,7 +214,8 @@ UVFidelity measure_uv_fidelity(const uv::SourceAtlas& atlas, const uv::UVSurface
       into.worst.push_back({static_cast<Index>(t), (s.points[f[0]] + s.points[f[1]] + s.points[f[2]]) / 3.0, r.max_error});
     }
     if (r.density >= 0) {
-      ++into.density_faces;
+      into.density_faces += r.density != 2;
+      into.density_sub_texel += r.density == 2;
       into.density_outside += r.density == 1;
       into.flipped_faces += r.flipped;
       into.faces_over_source_folds += r.over_fold;
@@ -223,6 +241,7 @@ UVFidelity merge(const std::vector<UVFidelity>& parts) {
       into->face_max_errors.insert(into->face_max_errors.end(), from->face_max_errors.begin(), from->face_max_errors.end());
       into->density_faces += from->density_faces;
       into->density_outside += from->density_outside;
+      into->density_sub_texel += from->density_sub_texel;
       into->flipped_faces += from->flipped_faces;
       into->faces_over_source_folds += from->faces_over_source_folds;
       into->broken_faces += from->broken_faces;

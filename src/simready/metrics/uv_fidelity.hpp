@@ -25,6 +25,10 @@ struct UVFidelityOptions {
   double broken_texels = 4;
   /// Density ratios outside [1 / density_limit, density_limit] count as distorted.
   double density_limit = 2;
+  /// A face whose UV area and expected UV area (its hosts' density times its area) are both under
+  /// this many texels^2 is finer than its texture can show a stretch on: its density ratio, a
+  /// ratio of two sub-texel areas, is not judged (counted in density_sub_texel instead).
+  double density_min_texels2 = 1;
   double random_samples_per_face = 4;  ///< on average, distributed by area
   /// The texture repeats (the default wrap of OBJ/MTL and glTF): UVs a whole number of UV units
   /// apart sample the same texel, so the error is measured modulo whole repeats. A face smeared
@@ -40,6 +44,7 @@ struct UVErrorSummary {
   std::size_t broken_faces = 0;
   std::size_t density_faces = 0;     ///< faces whose density ratio is defined (non-degenerate host and face)
   std::size_t density_outside = 0;   ///< of those, outside [1/limit, limit]
+  std::size_t density_sub_texel = 0;  ///< faces under density_min_texels2, not judged (not in density_faces)
   std::size_t flipped_faces = 0;     ///< UV orientation opposite to the host's (the host not a fold)
   /// Faces whose UV orientation differs from a host that is itself folded against its chart
   /// (SourceAtlas::folded): the source's own flips, not counted in flipped_faces.
