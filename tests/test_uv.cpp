@@ -5,6 +5,7 @@
 #include "simready/mesh/triangulate.hpp"
 #include "simready/metrics/uv_fidelity.hpp"
 #include "simready/pipeline/convert.hpp"
+#include "simready/uv/slivers.hpp"
 #include "simready/uv/source_atlas.hpp"
 #include "simready/uv/transfer.hpp"
 #include "test_support.hpp"
@@ -274,6 +275,69 @@ TEST(UVFidelity, DensityIsJudgedAgainstTheHostsUnderTheFaceAndNotBelowTheTexel) 
   EXPECT_GT(f.faces[2].density_ratio, 8.0);
 }
 
+TEST(Slivers, FlipsCollapsesAndMovesKeepTheChartsTheSeamAndTheUVMap) {
+  // A 5 x 5 grid over the unit square in z = 0, two charts either side of the seam x = 0.5 with
+  // maps (x, y) and (x + 10, y). An inner vertex pushed next to the seam and a seam vertex slid
+  // along it next to another make needles and caps.
+  uv::UVSurface s;
+  for (int j = 0; j < 5; ++j)
+    for (int i = 0; i < 5; ++i) s.points.emplace_back(0.25 * i, 0.25 * j, 0.0);
+  s.points[1 * 5 + 1] = Vec3(0.47, 0.26, 0);
+  s.points[2 * 5 + 2] = Vec3(0.5, 0.735, 0);
+  auto map = [](Index chart, const Vec3& p) { return Vec2(p.x() + (chart == 1 ? 10.0 : 0.0), p.y()); };
+  for (int j = 0; j < 4; ++j)
+    for (int i = 0; i < 4; ++i) {
+      const Index a = j * 5 + i, b = a + 1, c = a + 6, d = a + 5;
+      const Index chart = i >= 2 ? 1 : 0;
+      for (const Triangle& t : {Triangle{a, b, c}, Triangle{a, c, d}}) {
+        s.triangles.push_back(t);
+        s.uvs.push_back({map(chart, s.points[t[0]]), map(chart, s.points[t[1]]), map(chart, s.points[t[2]])});
+        s.chart.push_back(chart);
+        s.created.push_back(0);
+      }
+    }
+  auto min_angle = [](const uv::UVSurface& m) {
+    double worst = 180;
+    for (const Triangle& t : m.triangles)
+      for (int k = 0; k < 3; ++k) {
+        const Vec3 u = m.points[t[(k + 1) % 3]] - m.points[t[k]], v = m.points[t[(k + 2) % 3]] - m.points[t[k]];
+        worst = std::min(worst, std::acos(u.normalized().dot(v.normalized())) * 180 / 3.14159265358979);
+      }
+    return worst;
+  };
+  const double before = min_angle(s);
+  uv::SliverOptions o;
+  o.seam_uv_tolerance = 1e-3;
+  o.max_collapse_length = 0.05;
+  const uv::SliverStats stats = uv::remove_slivers(s, o);
+  EXPECT_GE(stats.slivers_before, 4u);
+  EXPECT_LT(stats.slivers_after, stats.slivers_before);
+  EXPECT_GT(stats.flips + stats.collapses + stats.seam_collapses + stats.moves, 0u);
+  EXPECT_EQ(stats.slivers_after, 0u);
+  EXPECT_GT(min_angle(s), before + 5);
+  EXPECT_EQ(s.uvs.size(), s.triangles.size());
+  for (std::size_t t = 0; t < s.triangles.size(); ++t) {
+    const Triangle& f = s.triangles[t];
+    const Vec3 n = (s.points[f[1]] - s.points[f[0]]).cross(s.points[f[2]] - s.points[f[0]]);
+    EXPECT_GT(n.z(), 0.0) << "triangle " << t << " turned over";
+    const Vec3 centroid = (s.points[f[0]] + s.points[f[1]] + s.points[f[2]]) / 3.0;
+    EXPECT_EQ(s.chart[t], centroid.x() > 0.5 ? 1u : 0u) << "triangle " << t;
+    for (int k = 0; k < 3; ++k) {
+      EXPECT_LT((s.uvs[t][k] - map(s.chart[t], s.points[f[k]])).norm(), 1e-9) << "triangle " << t << " corner " << k;
+      if (s.chart[t] == 1) {
+        EXPECT_GE(s.points[f[k]].x(), 0.5 - 1e-12);
+      } else {
+        EXPECT_LE(s.points[f[k]].x(), 0.5 + 1e-12);
+      }
+    }
+  }
+  EXPECT_FALSE(s.seam_edges.empty());
+  for (const auto& [a, b] : s.seam_edges) {
+    EXPECT_NEAR(s.points[a].x(), 0.5, 1e-12);
+    EXPECT_NEAR(s.points[b].x(), 0.5, 1e-12);
+  }
+}
+
 TEST(Textures, SizesOfPngAndJpegAndTheMaterialsThatUseThem) {
   const auto png = image_size(std::string(SIMREADY_EXAMPLES_DIR) + "/capsules_checker.png");
   ASSERT_TRUE(png.has_value());
@@ -316,12 +380,14 @@ TEST(UVTransfer, NearestOnSpotShowsBrokenFacesAndCutRemovesAlmostAll) {
   EXPECT_GE(c["density_ratio"]["inside_percent"].get<double>(), 99.8);  // 99.90 measured
   EXPECT_TRUE(cut["total"]["simulation_ready"].get<bool>());
   EXPECT_TRUE(cut["parts"][0]["uv"]["cut"]["remeshed"].get<bool>());
+  // No angle under 10 degrees (12.8 measured; 3.2 before the second cut's slivers were cleaned).
+  EXPECT_GE(cut["parts"][0]["quality"]["min_angle_degrees"].get<double>(), 10.0);
 }
 
 /// Model, bound on broken faces (%), bound on faces with density in [0.5, 2] (%).
 struct CutBounds {
   const char* path;
-  double broken_percent, density_inside_percent;
+  double broken_percent, density_inside_percent, min_angle_degrees;
 };
 void PrintTo(const CutBounds& b, std::ostream* os) { *os << b.path; }
 class UVCutModel : public ::testing::TestWithParam<CutBounds> {};
@@ -334,16 +400,18 @@ TEST_P(UVCutModel, CutKeepsTheSeamsAndTheSurfaceSimulationReady) {
   EXPECT_GT(c["faces"].get<std::size_t>(), 1000u);
   EXPECT_LT(c["broken_faces_percent"].get<double>(), GetParam().broken_percent);
   EXPECT_GE(c["density_ratio"]["inside_percent"].get<double>(), GetParam().density_inside_percent);
-  // The cut's needles and caps are cleaned up: no triangle is (nearly) flat.
-  for (const auto& p : cut["parts"]) EXPECT_GT(p["quality"]["min_angle_degrees"].get<double>(), 0.3) << p["name"];
+  // The second cut's needles and caps are flipped, collapsed or moved away.
+  for (const auto& p : cut["parts"])
+    EXPECT_GT(p["quality"]["min_angle_degrees"].get<double>(), GetParam().min_angle_degrees) << p["name"];
 }
 
 INSTANTIATE_TEST_SUITE_P(Data, UVCutModel,
-                         // Most of the body's faces outside [0.5, 2] cover a few texels of UV (a
-                         // ratio of such areas says little); the acceptance's 99.9% is not met yet.
-                         ::testing::Values(CutBounds{"classic_uv/bob_tri.obj", 0.1, 99.0},
-                                           CutBounds{"anatomical_uv/sofa_tongue.obj", 0.5, 99.0},
-                                           CutBounds{"anatomical_uv/makehuman_body_only_EXTRACTED.obj", 0.6, 98.5}),
+                         // Measured: density in [0.5, 2] bob 100%, tongue 100%, body 99.33% (the
+                         // acceptance's 99.9% not met yet); smallest angle bob 9.8, tongue 14.7,
+                         // body 2.0.
+                         ::testing::Values(CutBounds{"classic_uv/bob_tri.obj", 0.1, 99.9, 8.0},
+                                           CutBounds{"anatomical_uv/sofa_tongue.obj", 0.5, 99.9, 12.0},
+                                           CutBounds{"anatomical_uv/makehuman_body_only_EXTRACTED.obj", 0.6, 99.0, 1.5}),
                          [](const auto& info) { return ::simready::test::test_name_from_path(info.param.path); });
 
 TEST(UVTransfer, TongueSlitsAreSeparatedIntoSheets) {

@@ -15,6 +15,7 @@
 #include "simready/remesh/sizing.hpp"
 #include "simready/sdf/level_set.hpp"
 #include "simready/tet/tetgen_check.hpp"
+#include "simready/uv/slivers.hpp"
 #include "simready/uv/transfer.hpp"
 #include "simready/metrics/uv_fidelity.hpp"
 
@@ -463,15 +464,28 @@ std::size_t add_trouble(Part& part) {
 /// \return whether the result, in *out, is simulation ready.
 /// \throw std::invalid_argument when the remesher cannot take the surface
 bool remesh_cut(Part& part, const uv::SourceAtlas& atlas, const uv::UVSurface& cut, const uv::TransferOptions& to,
-                const ConvertOptions& options, bool refinement, double* tetgen_seconds, uv::UVSurface* out) {
+                const uv::SliverOptions& so, const ConvertOptions& options, bool refinement, double* tetgen_seconds,
+                uv::UVSurface* out, uv::SliverStats* slivers) {
   for (int round = 0;; ++round) {
     RemeshOptions ro = remesh_setup(part, options, part.remesh_scale, part.contact_scale).options;
     ro.hard_edge_tolerance = 0.1 * part.voxel_size;
     if (refinement) ro.iterations = std::max(3, ro.iterations / 2);
     const TriangleSurface remeshed = remesh({cut.points, cut.triangles, cut.seam_edges}, ro);
     *out = uv::cut_along_seams(atlas, remeshed.points, remeshed.triangles, to);
+    // The second cut's snaps and splits are not remeshed: its slivers are flipped and collapsed
+    // away, unless that surface does not verify.
+    uv::UVSurface uncleaned = *out;
+    const uv::SliverStats stats = uv::remove_slivers(*out, so);
+    if (slivers) *slivers = stats;
     part.result = {out->points, out->triangles};
     if (verify_part(part, options.run_tetgen, tetgen_seconds)) return true;
+    if (stats.flips + stats.collapses + stats.seam_collapses + stats.moves > 0) {
+      *out = std::move(uncleaned);
+      if (slivers) *slivers = uv::SliverStats{};
+      part.result = {out->points, out->triangles};
+      part.failures.clear();
+      if (verify_part(part, options.run_tetgen, tetgen_seconds)) return true;
+    }
     if (round == 2 || add_trouble(part) == 0) return false;
   }
 }
@@ -486,7 +500,7 @@ bool remesh_cut(Part& part, const uv::SourceAtlas& atlas, const uv::UVSurface& c
 /// missed, which smaller triangles do not mend: they are left alone.
 /// \pre part.result is s's surface, verified; part.sizing is not empty
 void refine_uv_cut(Part& part, const uv::SourceAtlas& atlas, uv::UVSurface& s, const uv::TransferOptions& to,
-                   const metrics::UVFidelityOptions& fo, const ConvertOptions& options, double* tetgen_seconds,
+                   const uv::SliverOptions& so, const metrics::UVFidelityOptions& fo, const ConvertOptions& options, double* tetgen_seconds,
                    nlohmann::json& report) {
   const double tolerance = options.uv_tolerance;
   if (!(tolerance > 0) || part.sizing.empty()) return;
@@ -539,7 +553,7 @@ void refine_uv_cut(Part& part, const uv::SourceAtlas& atlas, uv::UVSurface& s, c
     double next_area = 0;
     std::vector<double> next_wanted;
     try {
-      const bool ready = remesh_cut(part, atlas, s, to, options, true, tetgen_seconds, &next);
+      const bool ready = remesh_cut(part, atlas, s, to, so, options, true, tetgen_seconds, &next, nullptr);
       if (next.triangles.size() > budget && !softened) {
         // Over the budget: once more with every lowered length halfway (geometrically) back to
         // the triangle's own.
@@ -622,6 +636,11 @@ void transfer_part_uvs(Part& part, uv::TransferMode mode, const Mesh& tri, const
   // A UV triangle turned against its host (a sliver beside a seam) takes the host's map when
   // that moves no corner by more than half the broken-face threshold.
   to.flip_repair = 2.0 / std::max(texels[0], texels[1]);
+  // The slivers of the cut: a needle's tiny edge (under a quarter voxel) collapses, a seam vertex
+  // only where the seam moves by under a quarter texel.
+  uv::SliverOptions so;
+  so.seam_uv_tolerance = 0.25 / std::max(texels[0], texels[1]);
+  so.max_collapse_length = 0.25 * voxel;
   const sdf::TriangleSoup before = part.result;
   metrics::UVFidelityOptions fo;
   fo.texture_width = texels[0];
@@ -671,15 +690,23 @@ void transfer_part_uvs(Part& part, uv::TransferMode mode, const Mesh& tri, const
         try {
           // A second cut on the remeshed surface: the vertices the remesh added take their
           // own charts, and the few triangles that now straddle a seam are split again.
-          done = remesh_cut(part, atlas, cut, to, options, false, tetgen_seconds, &s);
+          uv::SliverStats slivers;
+          done = remesh_cut(part, atlas, cut, to, so, options, false, tetgen_seconds, &s, &slivers);
           j["cut"]["second_pass"] = {{"split_edges", s.split_edges},
                                      {"snapped_vertices", s.snapped_vertices},
-                                     {"inserted_junctions", s.inserted_junctions}};
+                                     {"inserted_junctions", s.inserted_junctions},
+                                     {"slivers", {{"under_degrees", so.min_angle_degrees},
+                                                  {"before", slivers.slivers_before},
+                                                  {"after", slivers.slivers_after},
+                                                  {"flips", slivers.flips},
+                                                  {"collapses", slivers.collapses},
+                                                  {"seam_collapses", slivers.seam_collapses},
+                                                  {"moves", slivers.moves}}}};
           if (!done)
             part.warnings.push_back("UV cut: the surface remeshed along the seams was not simulation ready (" +
                                     part.failures.front() + "); kept the cut without remeshing");
           else
-            refine_uv_cut(part, atlas, s, to, fo, options, tetgen_seconds, j["cut"]);
+            refine_uv_cut(part, atlas, s, to, so, fo, options, tetgen_seconds, j["cut"]);
         } catch (const std::invalid_argument& e) {
           part.warnings.push_back(std::string("UV cut: not remeshed along the seams: ") + e.what());
         }
