@@ -433,28 +433,42 @@ std::size_t activate_blocks(openvdb::FloatGrid& grid, const std::vector<openvdb:
   if (blocks.empty()) return 0;
   const TriangleBVH& bvh = winding.hierarchy();
   const float background = static_cast<float>(band * voxel_size);
-  // Values of every voxel of the marked blocks, computed in parallel, written serially.
-  constexpr int kApron = kBlock + 2;
+  // w at every voxel of the blocks and one voxel around them (for its gradient), each evaluated
+  // once although neighbouring blocks share those aprons: a sparse grid holds them.
+  openvdb::FloatGrid::Ptr w = openvdb::FloatGrid::create(0.0f);
+  for (const openvdb::Coord& origin : blocks)
+    w->tree().sparseFill(openvdb::CoordBBox(origin.offsetBy(-1), origin.offsetBy(kBlock)), 0.0f, true);
+  w->tree().voxelizeActiveTiles();
+  {
+    openvdb::tree::LeafManager<openvdb::FloatTree> leaves(w->tree());
+    leaves.foreach([&](openvdb::FloatTree::LeafNodeType& leaf, std::size_t) {
+      for (auto it = leaf.beginValueOn(); it; ++it) {
+        const openvdb::Coord c = it.getCoord();
+        it.setValue(static_cast<float>(winding(Vec3(c.x() * voxel_size, c.y() * voxel_size, c.z() * voxel_size))));
+      }
+    });
+  }
+  // Values of every voxel of the blocks, computed in parallel, written serially. A voxel already
+  // in the band keeps its distance to the mesh (exact there, or already the smaller of the two).
   std::vector<std::array<float, kBlock * kBlock * kBlock>> values(blocks.size());
   tbb::parallel_for(std::size_t(0), blocks.size(), [&](std::size_t k) {
     const openvdb::Coord origin = blocks[k];
-    std::array<double, kApron * kApron * kApron> wn;
-    auto at = [](int x, int y, int z) { return (z * (kBlock + 2) + y) * (kBlock + 2) + x; };
-    for (int z = 0; z < kApron; ++z)
-      for (int y = 0; y < kApron; ++y)
-        for (int x = 0; x < kApron; ++x)
-          wn[at(x, y, z)] = winding(Vec3((origin.x() + x - 1) * voxel_size, (origin.y() + y - 1) * voxel_size,
-                                         (origin.z() + z - 1) * voxel_size));
+    auto wn = w->getConstAccessor();
+    auto band_value = grid.getConstAccessor();
     for (int z = 0; z < kBlock; ++z)
       for (int y = 0; y < kBlock; ++y)
         for (int x = 0; x < kBlock; ++x) {
-          const Vec3 p((origin.x() + x) * voxel_size, (origin.y() + y) * voxel_size, (origin.z() + z) * voxel_size);
-          const double wc = wn[at(x + 1, y + 1, z + 1)];
-          const Vec3 gradient(wn[at(x + 2, y + 1, z + 1)] - wn[at(x, y + 1, z + 1)], wn[at(x + 1, y + 2, z + 1)] - wn[at(x + 1, y, z + 1)],
-                              wn[at(x + 1, y + 1, z + 2)] - wn[at(x + 1, y + 1, z)]);
+          const openvdb::Coord c = origin.offsetBy(x, y, z);
+          const double wc = wn.getValue(c);
+          const Vec3 gradient(wn.getValue(c.offsetBy(1, 0, 0)) - wn.getValue(c.offsetBy(-1, 0, 0)),
+                              wn.getValue(c.offsetBy(0, 1, 0)) - wn.getValue(c.offsetBy(0, -1, 0)),
+                              wn.getValue(c.offsetBy(0, 0, 1)) - wn.getValue(c.offsetBy(0, 0, -1)));
           const double slope = gradient.norm() / (2 * voxel_size);
           const double to_cap = slope > 0 ? std::abs(wc - 0.5) / slope : background;
-          const double to_mesh = std::sqrt(bvh.closest_point(p, background).squared_distance);
+          float known = 0;
+          const bool in_band = band_value.probeValue(c, known) && std::abs(known) < background;
+          const Vec3 p(c.x() * voxel_size, c.y() * voxel_size, c.z() * voxel_size);
+          const double to_mesh = in_band ? std::abs(known) : std::sqrt(bvh.closest_point(p, background).squared_distance);
           const double magnitude = std::max(std::min({to_cap, to_mesh, double(background)}), 1e-6 * voxel_size);
           values[k][(z * kBlock + y) * kBlock + x] = static_cast<float>(wc > 0.5 ? -magnitude : magnitude);
         }
