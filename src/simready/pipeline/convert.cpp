@@ -499,11 +499,13 @@ bool remesh_cut(Part& part, const uv::SourceAtlas& atlas, const uv::UVSurface& c
 /// more with the lowering halved). Faces off by more than 64 texels straddle a seam the cut
 /// missed, which smaller triangles do not mend: they are left alone.
 /// \pre part.result is s's surface, verified; part.sizing is not empty
-void refine_uv_cut(Part& part, const uv::SourceAtlas& atlas, uv::UVSurface& s, const uv::TransferOptions& to,
-                   const uv::SliverOptions& so, const metrics::UVFidelityOptions& fo, const ConvertOptions& options, double* tetgen_seconds,
-                   nlohmann::json& report) {
+/// \return the fidelity of s as it is on return (measured on the way), none when not refined.
+std::optional<metrics::UVFidelity> refine_uv_cut(Part& part, const uv::SourceAtlas& atlas, uv::UVSurface& s,
+                                                 const uv::TransferOptions& to, const uv::SliverOptions& so,
+                                                 const metrics::UVFidelityOptions& fo, const ConvertOptions& options,
+                                                 double* tetgen_seconds, nlohmann::json& report) {
   const double tolerance = options.uv_tolerance;
-  if (!(tolerance > 0) || part.sizing.empty()) return;
+  if (!(tolerance > 0) || part.sizing.empty()) return std::nullopt;
   const double min_length = sizing_bounds(part, options).min_length;
   const std::size_t budget = 2 * s.triangles.size();
   // Per face the length it wants (0: within the tolerance); *over: the faces over the tolerance,
@@ -599,6 +601,7 @@ void refine_uv_cut(Part& part, const uv::SourceAtlas& atlas, uv::UVSurface& s, c
   r["max_texels"] = f.transferred.max;
   r["broken_faces"] = f.transferred.broken_faces;
   report["refined_uv"] = std::move(r);
+  return f;
 }
 
 /// Stage 2 for one part: UVs onto part.result by the chosen mode. The cut mode changes the
@@ -672,6 +675,7 @@ void transfer_part_uvs(Part& part, uv::TransferMode mode, const Mesh& tri, const
     mode = uv::TransferMode::island;
   }
   uv::UVSurface s;
+  std::optional<metrics::UVFidelity> measured;  // s's fidelity, when the refinement measured it
   switch (mode) {
     case uv::TransferMode::none: return;
     case uv::TransferMode::nearest: s = uv::transfer_nearest(atlas, before.points, before.triangles, to); break;
@@ -706,7 +710,7 @@ void transfer_part_uvs(Part& part, uv::TransferMode mode, const Mesh& tri, const
             part.warnings.push_back("UV cut: the surface remeshed along the seams was not simulation ready (" +
                                     part.failures.front() + "); kept the cut without remeshing");
           else
-            refine_uv_cut(part, atlas, s, to, so, fo, options, tetgen_seconds, j["cut"]);
+            measured = refine_uv_cut(part, atlas, s, to, so, fo, options, tetgen_seconds, j["cut"]);
         } catch (const std::invalid_argument& e) {
           part.warnings.push_back(std::string("UV cut: not remeshed along the seams: ") + e.what());
         }
@@ -731,7 +735,7 @@ void transfer_part_uvs(Part& part, uv::TransferMode mode, const Mesh& tri, const
   j["same_host_triangles"] = s.same_host_triangles;
   j["seconds"] = seconds_since(t0);
   const auto t1 = Clock::now();
-  part.uv_fidelity = metrics::measure_uv_fidelity(atlas, s, fo);
+  part.uv_fidelity = measured ? std::move(*measured) : metrics::measure_uv_fidelity(atlas, s, fo);
   j["fidelity"] = metrics::to_json(*part.uv_fidelity);
   j["fidelity_seconds"] = seconds_since(t1);
   part.uv = std::move(s);
