@@ -8,13 +8,9 @@
 namespace simready {
 namespace {
 
-double cross2(const Vec2& a, const Vec2& b, const Vec2& c) {
-  return (b.x() - a.x()) * (c.y() - a.y()) - (b.y() - a.y()) * (c.x() - a.x());
-}
-
 /// Point p strictly or on-boundary inside the counter-clockwise triangle abc.
 bool inside_ccw_triangle(const Vec2& p, const Vec2& a, const Vec2& b, const Vec2& c) {
-  return cross2(a, b, p) >= 0 && cross2(b, c, p) >= 0 && cross2(c, a, p) >= 0;
+  return signed_area2(a, b, p) >= 0 && signed_area2(b, c, p) >= 0 && signed_area2(c, a, p) >= 0;
 }
 
 }  // namespace
@@ -58,7 +54,7 @@ std::vector<std::array<Index, 3>> triangulate_polygon(const std::vector<Vec3>& c
       const Vec2& a = q[ring[(k + m - 1) % m]];
       const Vec2& b = q[ring[k]];
       const Vec2& c = q[ring[(k + 1) % m]];
-      const double turn = cross2(a, b, c);
+      const double turn = signed_area2(a, b, c);
       const double scale = (b - a).norm() * (c - b).norm();
       const double normalized_turn = scale > 0 ? turn / scale : 0.0;
       if (normalized_turn > fallback_turn) {

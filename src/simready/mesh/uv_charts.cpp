@@ -19,7 +19,7 @@ double uv_area2(const Mesh& mesh, std::size_t f) {
   const Vec2& a = mesh.uvs[mesh.corner_uv[b]];
   const Vec2& c1 = mesh.uvs[mesh.corner_uv[b + 1]];
   const Vec2& c2 = mesh.uvs[mesh.corner_uv[b + 2]];
-  return (c1.x() - a.x()) * (c2.y() - a.y()) - (c1.y() - a.y()) * (c2.x() - a.x());
+  return signed_area2(a, c1, c2);
 }
 
 /// UV value of face f at point p (the face has UVs and contains p).

@@ -13,10 +13,6 @@
 namespace simready::metrics {
 namespace {
 
-double uv_area2(const std::array<Vec2, 3>& u) {
-  return (u[1].x() - u[0].x()) * (u[2].y() - u[0].y()) - (u[1].y() - u[0].y()) * (u[2].x() - u[0].x());
-}
-
 struct FaceResult {
   std::vector<float> errors;
   float max_error = 0;
@@ -170,7 +166,7 @@ UVFidelity measure_uv_fidelity(const uv::SourceAtlas& atlas, const uv::UVSurface
         r.over_no_uv_source = true;
         continue;
       }
-      const double host_uv = atlas.uv_area2(hc.triangle), out_uv = uv_area2(u), out_area = 2 * area[t];
+      const double host_uv = atlas.uv_area2(hc.triangle), out_uv = signed_area2(u[0], u[1], u[2]), out_area = 2 * area[t];
       const double host_density = host_density_count ? host_density_sum / host_density_count : 0.0;
       const double tiny = 1e-12;
       if (out_area > 0 && host_density > tiny && std::abs(host_uv) > 0 && std::abs(out_uv) > tiny * out_area) {

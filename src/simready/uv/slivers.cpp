@@ -25,10 +25,6 @@ std::array<double, 3> angles(const Vec3& a, const Vec3& b, const Vec3& c) {
   return out;
 }
 
-double uv_area2(const Vec2& a, const Vec2& b, const Vec2& c) {
-  return (b.x() - a.x()) * (c.y() - a.y()) - (b.y() - a.y()) * (c.x() - a.x());
-}
-
 bool same_uv(const Vec2& a, const Vec2& b) {
   return (std::isnan(a.x()) && std::isnan(b.x())) || (a - b).squaredNorm() == 0.0;
 }
@@ -105,7 +101,7 @@ class Cleaner {
   }
   bool uv_turn_kept(const std::array<Vec2, 3>& before, const std::array<Vec2, 3>& after) const {
     if (std::isnan(before[0].x())) return true;
-    const double b = uv_area2(before[0], before[1], before[2]), a = uv_area2(after[0], after[1], after[2]);
+    const double b = signed_area2(before[0], before[1], before[2]), a = signed_area2(after[0], after[1], after[2]);
     return a != 0 && (a > 0) == (b > 0);
   }
 

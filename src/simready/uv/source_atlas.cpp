@@ -519,7 +519,7 @@ bool SourceAtlas::folded(Index f) const {
 
 double SourceAtlas::uv_area2(Index f) const {
   const auto& u = uvs_[f];
-  return (u[1].x() - u[0].x()) * (u[2].y() - u[0].y()) - (u[1].y() - u[0].y()) * (u[2].x() - u[0].x());
+  return signed_area2(u[0], u[1], u[2]);
 }
 
 }  // namespace simready::uv

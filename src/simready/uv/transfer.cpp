@@ -96,7 +96,7 @@ void corner_uvs_from_charts(const SourceAtlas& atlas, UVSurface& s, const Transf
     // A triangle whose UVs turn the other way from its host's (a sliver beside a seam whose
     // corners were projected apart), unless the host is itself a fold of the source's map.
     const auto& u = s.uvs[t];
-    const double turn = (u[1].x() - u[0].x()) * (u[2].y() - u[0].y()) - (u[1].y() - u[0].y()) * (u[2].x() - u[0].x());
+    const double turn = signed_area2(u[0], u[1], u[2]);
     const double host_turn = atlas.uv_area2(hc.triangle);
     const bool flipped = options.flip_repair > 0 && turn != 0 && host_turn != 0 && (turn > 0) != (host_turn > 0) &&
                          !atlas.folded(hc.triangle);
