@@ -105,6 +105,38 @@ class Cleaner {
     return a != 0 && (a > 0) == (b > 0);
   }
 
+  /// The live neighbours of v, sorted.
+  std::vector<Index> neighbours(Index v) const {
+    std::vector<Index> n;
+    for (Index t : around_[v])
+      if (!deleted_[t])
+        for (Index w : s_.triangles[t])
+          if (w != v) n.push_back(w);
+    std::sort(n.begin(), n.end());
+    n.erase(std::unique(n.begin(), n.end()), n.end());
+    return n;
+  }
+  /// The star of a vertex: its live triangles, its neighbours (sorted) and those it shares a
+  /// seam edge with.
+  struct Star {
+    std::vector<Index> fan, ring, seam_neighbours;
+  };
+  /// False when a triangle of r's star was touched this pass or an edge at r does not lie
+  /// between two triangles.
+  bool star_of(Index r, Star& star) const {
+    for (Index t : around_[r])
+      if (!deleted_[t]) star.fan.push_back(t);
+    for (Index t : star.fan)
+      if (any_touched(s_.triangles[t])) return false;
+    star.ring = neighbours(r);
+    for (Index w : star.ring) {
+      const std::vector<Index> e = edge_triangles(r, w);
+      if (e.size() != 2) return false;
+      if (seam(r, w, e[0], e[1])) star.seam_neighbours.push_back(w);
+    }
+    return true;
+  }
+
   /// Flips the edge (a, b) of triangle t when the quad it diagonalizes is flat, inside one chart,
   /// and the flip raises the pair's smallest angle without turning a triangle over.
   bool flip(Index t, Index a, Index b, SliverStats& stats) {
@@ -147,33 +179,16 @@ class Cleaner {
     if (!((s_.points[r] - s_.points[k]).norm() < o_.max_collapse_length)) return false;
     const std::vector<Index> pair = edge_triangles(r, k);
     if (pair.size() != 2) return false;
-    std::vector<Index> fan;
-    for (Index t : around_[r])
-      if (!deleted_[t]) fan.push_back(t);
-    for (Index t : fan)
-      if (any_touched(s_.triangles[t])) return false;
+    Star star;
+    if (!star_of(r, star)) return false;
+    const std::vector<Index>& fan = star.fan;
+    const std::vector<Index>& seam_neighbours = star.seam_neighbours;
     // Link condition: r and k share exactly the two opposite vertices as neighbours.
-    auto neighbours = [&](Index v) {
-      std::vector<Index> n;
-      for (Index t : around_[v])
-        if (!deleted_[t])
-          for (Index w : s_.triangles[t])
-            if (w != v) n.push_back(w);
-      std::sort(n.begin(), n.end());
-      n.erase(std::unique(n.begin(), n.end()), n.end());
-      return n;
-    };
-    const std::vector<Index> nr = neighbours(r), nk = neighbours(k);
+    const std::vector<Index> nk = neighbours(k);
     std::vector<Index> common;
-    std::set_intersection(nr.begin(), nr.end(), nk.begin(), nk.end(), std::back_inserter(common));
+    std::set_intersection(star.ring.begin(), star.ring.end(), nk.begin(), nk.end(), std::back_inserter(common));
     if (common.size() != 2) return false;
     // Seam edges at r: none (inside a chart) or two, (r, k) and (r, m).
-    std::vector<Index> seam_neighbours;
-    for (Index w : nr) {
-      const std::vector<Index> e = edge_triangles(r, w);
-      if (e.size() != 2) return false;
-      if (seam(r, w, e[0], e[1])) seam_neighbours.push_back(w);
-    }
     const bool on_seam = !seam_neighbours.empty();
     if (on_seam) {
       if (!(o_.seam_uv_tolerance > 0) || seam_neighbours.size() != 2) return false;
@@ -241,24 +256,11 @@ class Cleaner {
   /// (exactly two seam edges) along one of its seam edges, its UV on each side interpolated
   /// along that edge, while its old place stays within seam_uv_tolerance of the new seam.
   bool relocate(Index r, SliverStats& stats) {
-    std::vector<Index> fan;
-    for (Index t : around_[r])
-      if (!deleted_[t]) fan.push_back(t);
-    if (fan.size() < 3) return false;
-    for (Index t : fan)
-      if (any_touched(s_.triangles[t])) return false;
-    std::vector<Index> ring;
-    for (Index t : fan)
-      for (Index w : s_.triangles[t])
-        if (w != r) ring.push_back(w);
-    std::sort(ring.begin(), ring.end());
-    ring.erase(std::unique(ring.begin(), ring.end()), ring.end());
-    std::vector<Index> seam_neighbours;
-    for (Index w : ring) {
-      const std::vector<Index> e = edge_triangles(r, w);
-      if (e.size() != 2) return false;
-      if (seam(r, w, e[0], e[1])) seam_neighbours.push_back(w);
-    }
+    Star star;
+    if (!star_of(r, star) || star.fan.size() < 3) return false;
+    const std::vector<Index>& fan = star.fan;
+    const std::vector<Index>& ring = star.ring;
+    const std::vector<Index>& seam_neighbours = star.seam_neighbours;
     if (!seam_neighbours.empty() && (seam_neighbours.size() != 2 || !(o_.seam_uv_tolerance > 0))) return false;
     const auto& P = s_.points;
     double before = 180;
