@@ -116,6 +116,34 @@ TEST(LevelSet, DifferenceWithClearanceLeavesAGap) {
   EXPECT_LT(closest, clearance + 2 * voxel);
 }
 
+TEST(LevelSet, OneResamplingServesEveryPartOfTheSameVoxels) {
+  // A large sphere and two small ones at finer voxels: one just inside its surface, one across it.
+  const auto large = simready::sdf::voxelize(icosphere(Vec3::Zero(), 1.0, 4), 0.05);
+  const double fine = 0.02;
+  const TriangleSoup inside = icosphere(Vec3(0.7, 0, 0), 0.2, 3), across = icosphere(Vec3(0, 1.0, 0), 0.2, 3);
+  auto a1 = simready::sdf::voxelize(inside, fine), a2 = simready::sdf::voxelize(across, fine);
+  auto b1 = a1.copy(), b2 = a2.copy();
+  // Each resampling the large one itself (csg_difference's own path) ...
+  simready::sdf::csg_difference(a1, large, 0.0);
+  simready::sdf::csg_difference(a2, large, 0.0);
+  // ... or both using one resampling, made in the voxels of the first.
+  const auto shared = simready::sdf::resampled(large, b1);
+  EXPECT_DOUBLE_EQ(shared.voxel_size(), fine);
+  simready::sdf::csg_difference(b1, shared, 0.0);
+  simready::sdf::csg_difference(b2, shared, 0.0);
+  EXPECT_TRUE(a1.empty());  // wholly inside the large sphere: nothing left
+  EXPECT_TRUE(b1.empty());
+  ASSERT_FALSE(a2.empty());
+  EXPECT_EQ(b2.active_voxels(), a2.active_voxels());
+  EXPECT_DOUBLE_EQ(b2.enclosed_volume(), a2.enclosed_volume());
+  // Across the surface about half of the small sphere stays outside the large one.
+  const double small = 4.0 / 3.0 * kPi * 0.2 * 0.2 * 0.2;
+  EXPECT_GT(a2.enclosed_volume(), 0.3 * small);
+  EXPECT_LT(a2.enclosed_volume(), 0.7 * small);
+  // shared is left as it was for the next part.
+  EXPECT_DOUBLE_EQ(shared.enclosed_volume(), simready::sdf::resampled(large, b1).enclosed_volume());
+}
+
 TEST(LevelSet, UnionAndIntersection) {
   const TriangleSoup a = icosphere(Vec3(-0.5, 0, 0), 1.0, 3), b = icosphere(Vec3(0.5, 0, 0), 1.0, 3);
   auto u = simready::sdf::voxelize(a, 0.04);

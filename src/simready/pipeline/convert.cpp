@@ -896,19 +896,41 @@ ConvertResult convert(const Mesh& source, const ConvertOptions& options) {
   }
   for (auto& p : parts)
     if (!p->absorbed && std::find(order.begin(), order.end(), p.get()) == order.end()) order.push_back(p.get());
-  std::size_t subtractions = 0;
+  std::size_t subtractions = 0, resamplings = 0;
   if (options.merge == MergeMode::none) {
-    for (std::size_t i = 1; i < order.size(); ++i) {
-      Part& part = *order[i];
-      const double clearance = options.clearance >= 0 ? options.clearance : part.voxel_size;
+    auto clearance_of = [&](const Part& part) { return options.clearance >= 0 ? options.clearance : part.voxel_size; };
+    // The subtractions (i loses j), and where an earlier part is needed in other voxels for the
+    // last time. A large part next to many small ones of one voxel size (makehuman's joints
+    // inside its body) is resampled once for all of them, not once for each.
+    std::vector<std::pair<std::size_t, std::size_t>> steps;
+    std::map<std::pair<std::size_t, double>, std::size_t> last_use;
+    for (std::size_t i = 1; i < order.size(); ++i)
       for (std::size_t j = 0; j < i; ++j) {
-        const Part& earlier = *order[j];
-        const double margin = clearance + options.band_voxels * std::max(part.voxel_size, earlier.voxel_size);
+        const Part &part = *order[i], &earlier = *order[j];
+        const double margin = clearance_of(part) + options.band_voxels * std::max(part.voxel_size, earlier.voxel_size);
         if (!boxes_overlap(part.bbox, earlier.bbox, margin)) continue;
-        progress("disjoint", part.name, double(i) / order.size());
-        sdf::csg_difference(part.level_set, earlier.level_set, clearance);
-        ++subtractions;
+        steps.emplace_back(i, j);
+        if (earlier.voxel_size != part.voxel_size) last_use[{j, part.voxel_size}] = steps.size() - 1;
       }
+    std::map<std::pair<std::size_t, double>, sdf::LevelSet> in_other_voxels;
+    for (std::size_t k = 0; k < steps.size(); ++k) {
+      const auto [i, j] = steps[k];
+      Part& part = *order[i];
+      const Part& earlier = *order[j];
+      progress("disjoint", part.name, double(i) / order.size());
+      if (earlier.voxel_size == part.voxel_size) {
+        sdf::csg_difference(part.level_set, earlier.level_set, clearance_of(part));
+      } else {
+        const std::pair<std::size_t, double> key{j, part.voxel_size};
+        auto it = in_other_voxels.find(key);
+        if (it == in_other_voxels.end()) {
+          it = in_other_voxels.emplace(key, sdf::resampled(earlier.level_set, part.level_set)).first;
+          ++resamplings;
+        }
+        sdf::csg_difference(part.level_set, it->second, clearance_of(part));
+        if (last_use[key] == k) in_other_voxels.erase(it);
+      }
+      ++subtractions;
     }
   }
   timings["csg"] = seconds_since(t0);
@@ -1305,6 +1327,7 @@ ConvertResult convert(const Mesh& source, const ConvertOptions& options) {
   report["total"] = {{"parts", kept.size()},
                      {"triangles", triangles},
                      {"disjoint_subtractions", subtractions},
+                     {"disjoint_resamplings", resamplings},
                      {"self_intersecting_pairs", self_total},
                      {"intersecting_pairs_between_parts", between},
                      {"distance_to_source", metrics::to_json(total_distance)},

@@ -681,6 +681,11 @@ void csg_difference(LevelSet& a, const LevelSet& b, double clearance) {
   a.impl->isosurface.reset();
 }
 
+LevelSet resampled(const LevelSet& level_set, const LevelSet& like) {
+  if (!level_set.impl->grid || !like.impl->grid) return LevelSet();
+  return wrap(matched_copy(*like.impl->grid, *level_set.impl->grid));
+}
+
 void rebuild(LevelSet& level_set, double band_voxels) {
   if (!level_set.impl->grid) return;
   const float band = static_cast<float>(band_voxels);

@@ -79,6 +79,11 @@ void csg_union(LevelSet& a, const LevelSet& b);
 void csg_intersection(LevelSet& a, const LevelSet& b);
 void csg_difference(LevelSet& a, const LevelSet& b, double clearance = 0.0);
 
+/// \p level_set in the voxels (and narrow band) of \p like, resampled as the CSG functions
+/// resample an operand whose voxels differ; a copy when they agree. Lets a caller that combines
+/// one large part with many small parts of one voxel size resample the large one once.
+LevelSet resampled(const LevelSet& level_set, const LevelSet& like);
+
 /// Triangulated zero isosurface (OpenVDB volumeToMesh, adaptivity 0 by default), oriented
 /// outwards; quads are split along their shorter diagonal.
 TriangleSoup extract_isosurface(const LevelSet& level_set, double adaptivity = 0.0);
