@@ -414,6 +414,36 @@ INSTANTIATE_TEST_SUITE_P(Data, UVCutModel,
                                            CutBounds{"anatomical_uv/makehuman_body_only_EXTRACTED.obj", 0.6, 99.0, 1.5}),
                          [](const auto& info) { return ::simready::test::test_name_from_path(info.param.path); });
 
+TEST(UVTransfer, MakehumanWithHelpersComesOutDisjointWithItsSkinMapped) {
+  // 139 inter-penetrating parts: the body first, then tights, skirt and hair over it and 100+
+  // joint helpers inside it. Every part that survives the subtractions must be simulation ready,
+  // no two may touch, and the skin must keep its UVs.
+  SIMREADY_REQUIRE_MODEL(path, "anatomical_uv/makehuman_base_with_helpers.obj");
+  const nlohmann::json r = convert_uv(path, "cut");
+  const auto& total = r["total"];
+  EXPECT_TRUE(total["simulation_ready"].get<bool>());
+  EXPECT_EQ(total["intersecting_pairs_between_parts"].get<std::size_t>(), 0u);
+  EXPECT_EQ(total["parts"].get<std::size_t>(), 42u);  // the others vanish inside the body (warned)
+  // The body is resampled once per voxel size of the parts it is subtracted from.
+  EXPECT_GT(total["disjoint_subtractions"].get<std::size_t>(), 300u);
+  EXPECT_LT(4 * total["disjoint_resamplings"].get<std::size_t>(), total["disjoint_subtractions"].get<std::size_t>());
+  bool found_body = false;
+  for (const auto& p : r["parts"]) {
+    if (p["name"] != "body") continue;
+    found_body = true;
+    const auto& t = p["uv"]["fidelity"]["transferred"];
+    EXPECT_GT(t["faces"].get<std::size_t>(), 40000u);
+    // Measured: 0.32% broken, 99.28% of the faces with density in [0.5, 2].
+    EXPECT_LT(t["broken_faces_percent"].get<double>(), 0.5);
+    EXPECT_GT(t["density_ratio"]["inside_percent"].get<double>(), 99.0);
+  }
+  EXPECT_TRUE(found_body);
+  // All parts: 5.52% broken, most of it on the hair and skirt (thin sheets, where the cut falls
+  // back to island labelling) and on the tights (a sub-voxel layer once the body is taken out).
+  // The acceptance's 0% is not met; this bounds the current state.
+  EXPECT_LT(transferred(r)["broken_faces_percent"].get<double>(), 6.0);
+}
+
 TEST(UVTransfer, TongueSlitsAreSeparatedIntoSheets) {
   // The tongue's only island is mirrored and its 70 seam edges are slits: they must be cut too.
   SIMREADY_REQUIRE_MODEL(path, "anatomical_uv/sofa_tongue.obj");
