@@ -475,8 +475,10 @@ int main(int argc, char** argv) {
                     "surface and print them beside the chosen mode");
   convert->add_flag("--texture-clamp", o.texture_clamps, "UV errors for a texture that clamps: UVs a whole repeat apart "
                     "count as apart (default: the texture repeats, as OBJ and glTF default to)");
+  // Below 0.05 the cut's slivers defeat its remesh (spot falls back to island labelling; the
+  // makehuman hair ran for over an hour at 0 and grew to 9 GB).
   convert->add_option("--snap-ratio", o.snap_ratio, "Cut: move an edge's end onto a seam instead of splitting closer "
-                      "than this fraction of the edge")->check(CLI::Range(0.0, 0.5));
+                      "than this fraction of the edge (0.05 to 0.5)")->check(CLI::Range(0.05, 0.5));
   convert->add_option("--uv-tolerance", o.uv_tolerance, "Cut: remesh finer where the UVs inside a triangle stray from "
                       "the source's by more than this many texels (default 1; 0: never)")->check(CLI::NonNegativeNumber);
   convert->add_option("--report", c.report, "Write every figure as JSON");

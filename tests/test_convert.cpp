@@ -119,6 +119,9 @@ TEST(ConvertCli, BadOptionsExitWith2AndWriteNothing) {
   r = run_cli("convert '" + kExample + "' -o '" + out + "' --uv-tolerance -1");
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("--uv-tolerance"), std::string::npos) << r.err;
+  r = run_cli("convert '" + kExample + "' -o '" + out + "' --snap-ratio 0");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("--snap-ratio"), std::string::npos) << r.err;
   r = run_cli("convert '" + (dir / "missing.obj").string() + "' -o '" + out + "'");
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_FALSE(fs::exists(out));
