@@ -16,14 +16,15 @@ namespace simready {
 using Vec2 = Eigen::Vector2d;
 using Vec3 = Eigen::Vector3d;
 
-/// Twice the signed area of the 2D triangle (a, b, c): positive when counter-clockwise.
-inline double signed_area2(const Vec2& a, const Vec2& b, const Vec2& c) {
-  return (b.x() - a.x()) * (c.y() - a.y()) - (b.y() - a.y()) * (c.x() - a.x());
-}
 using Index = std::uint32_t;
 
 /// Marks "no UV" on a corner and "no material" on a face.
 inline constexpr Index kNone = std::numeric_limits<Index>::max();
+
+/// Twice the signed area of the 2D triangle (a, b, c): positive when counter-clockwise.
+inline double signed_area2(const Vec2& a, const Vec2& b, const Vec2& c) {
+  return (b.x() - a.x()) * (c.y() - a.y()) - (b.y() - a.y()) * (c.x() - a.x());
+}
 
 struct Mesh {
   std::vector<Vec3> points;  ///< positions, shared by corners

@@ -901,7 +901,8 @@ ConvertResult convert(const Mesh& source, const ConvertOptions& options) {
     auto clearance_of = [&](const Part& part) { return options.clearance >= 0 ? options.clearance : part.voxel_size; };
     // The subtractions (i loses j), and where an earlier part is needed in other voxels for the
     // last time. A large part next to many small ones of one voxel size (makehuman's joints
-    // inside its body) is resampled once for all of them, not once for each.
+    // inside its body) is resampled once for all of them, not once for each: parts of one voxel
+    // size share their voxels (voxelize's transform and band follow from the voxel size alone).
     std::vector<std::pair<std::size_t, std::size_t>> steps;
     std::map<std::pair<std::size_t, double>, std::size_t> last_use;
     for (std::size_t i = 1; i < order.size(); ++i)
@@ -928,7 +929,7 @@ ConvertResult convert(const Mesh& source, const ConvertOptions& options) {
           ++resamplings;
         }
         sdf::csg_difference(part.level_set, it->second, clearance_of(part));
-        if (last_use[key] == k) in_other_voxels.erase(it);
+        if (last_use.at(key) == k) in_other_voxels.erase(it);
       }
       ++subtractions;
     }
