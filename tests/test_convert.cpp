@@ -2,6 +2,7 @@
 #include "simready/io/read_mesh.hpp"
 #include "simready/mesh/inspect.hpp"
 #include "simready/pipeline/convert.hpp"
+#include "shapes.hpp"
 #include "test_support.hpp"
 
 #include <nlohmann/json.hpp>
@@ -213,4 +214,68 @@ TEST(ConvertHeart, ThinWallsAreRemeshedFinerLocallyNotLeftAsTheIsosurface) {
     triangles += p["verification"]["triangles"].get<std::size_t>();
   }
   EXPECT_LT(triangles, 300000u);  // the source has 184k; the raw isosurface alone had 869k
+}
+
+namespace {
+
+/// A body sphere (radius 1) and \p inner small spheres (radius 0.15) wholly inside it, each its
+/// own part, after it in file order.
+simready::Mesh body_with_inner_spheres(int inner) {
+  simready::Mesh m;
+  auto add = [&](const simready::test::Shape& s, const std::string& part) {
+    const simready::Index base = static_cast<simready::Index>(m.points.size()), p = m.part_index(part);
+    m.points.insert(m.points.end(), s.points.begin(), s.points.end());
+    for (const simready::Triangle& t : s.triangles) {
+      const simready::Index c[3] = {base + t[0], base + t[1], base + t[2]};
+      m.add_face(c, nullptr, 3, p, simready::kNone);
+    }
+  };
+  add(simready::test::icosphere(3), "body");
+  for (int i = 0; i < inner; ++i)
+    add(simready::test::icosphere(2, 0.15, simready::Vec3(-0.5 + 0.25 * i, 0.1 * i, 0.0)), "inner_" + std::to_string(i));
+  return m;
+}
+
+}  // namespace
+
+TEST(Convert, PartsInsideAnEarlierPartVanishWithOneWarningThatSaysWhy) {
+  simready::pipeline::ConvertOptions o = stage1_only();
+  o.resolution = 64;
+  // One: its own warning, naming the part it lies in and how to keep it.
+  {
+    const auto result = simready::pipeline::convert(body_with_inner_spheres(1), o);
+    ASSERT_TRUE(result.ok());
+    ASSERT_EQ(result.report["parts"].size(), 1u);
+    ASSERT_EQ(result.warnings.size(), 1u);
+    EXPECT_NE(result.warnings[0].find("part 'inner_0' vanished: it lies inside the earlier part 'body'"), std::string::npos)
+        << result.warnings[0];
+    EXPECT_NE(result.warnings[0].find("--priority"), std::string::npos);
+    EXPECT_EQ(result.warnings[0].find("thinner"), std::string::npos);  // not blamed on the voxels
+    ASSERT_EQ(result.report["vanished_parts"].size(), 1u);
+    EXPECT_EQ(result.report["vanished_parts"][0]["inside_of"], nlohmann::json::array({"body"}));
+  }
+  // Five: one warning for all of them, every one listed in the report.
+  {
+    const auto result = simready::pipeline::convert(body_with_inner_spheres(5), o);
+    ASSERT_TRUE(result.ok());
+    ASSERT_EQ(result.report["parts"].size(), 1u);
+    ASSERT_EQ(result.warnings.size(), 1u);
+    EXPECT_NE(result.warnings[0].find("5 parts vanished, each lying inside earlier parts: 'inner_0', 'inner_1'"),
+              std::string::npos)
+        << result.warnings[0];
+    const auto& vanished = result.report["vanished_parts"];
+    ASSERT_EQ(vanished.size(), 5u);
+    for (const auto& v : vanished) {
+      EXPECT_EQ(v["reason"], "inside earlier parts");
+      EXPECT_EQ(v["inside_of"], nlohmann::json::array({"body"}));
+    }
+  }
+  // Listed first, the small spheres keep their shape and the body loses them.
+  {
+    o.priority = {"inner_0"};
+    const auto result = simready::pipeline::convert(body_with_inner_spheres(1), o);
+    ASSERT_TRUE(result.ok());
+    ASSERT_EQ(result.report["parts"].size(), 2u);
+    EXPECT_FALSE(result.report.contains("vanished_parts"));
+  }
 }

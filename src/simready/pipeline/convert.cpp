@@ -53,6 +53,10 @@ struct Part {
   double voxel_size = 0;
   sdf::LevelSet level_set;
   bool absorbed = false;  ///< merged into another part by a union
+  /// Inside voxels before the disjoint cuts took earlier parts away (-1: no cut reached it), and
+  /// the earlier parts whose cut took some of its voxels.
+  double volume_before_disjoint = -1;
+  std::vector<std::string> cut_by;
   sdf::TriangleSoup isosurface;
   sdf::TriangleSoup result;
   std::unique_ptr<TriangleBVH> iso_tree, source_tree;
@@ -187,6 +191,79 @@ Vec3 triangle_normal(const std::vector<Vec3>& pts, const Triangle& t) {
 /// has to approximate.
 double default_edge_length(const Part& part) {
   return std::clamp(part.source_edge_length, part.voxel_size, 8.0 * part.voxel_size);
+}
+
+/// Warnings for the parts that vanished, and the report's "vanished_parts": those thinner than
+/// about two voxels (or open sheets), and those inside earlier parts, which the disjoint cuts took
+/// away (joint helpers inside a body); for the parts kept with under half their volume, the rest
+/// being inside earlier parts; and for the parts kept that are under two voxels thick on average
+/// (their own thickness, before the cuts). Four or more of one kind make one warning, not one
+/// each (makehuman with helpers loses 94 parts inside its body and keeps 34 tiny joints).
+void warn_part_losses(const std::vector<const Part*>& vanished_thin, const std::vector<const Part*>& inside,
+                      const std::vector<const Part*>& mostly_inside, const std::vector<const Part*>& thin,
+                      ConvertResult& result) {
+  nlohmann::json list = nlohmann::json::array();
+  for (const Part* p : vanished_thin) list.push_back({{"name", p->name}, {"voxel_size", p->voxel_size}, {"reason", "thin"}});
+  for (const Part* p : inside) {
+    list.push_back({{"name", p->name}, {"voxel_size", p->voxel_size}, {"reason", "inside earlier parts"}, {"inside_of", p->cut_by}});
+  }
+  if (!list.empty()) result.report["vanished_parts"] = std::move(list);
+  auto names = [](const std::vector<const Part*>& parts, const char* where = "the report's vanished_parts lists them") {
+    std::string text;
+    const std::size_t shown = std::min<std::size_t>(parts.size(), 8);
+    for (std::size_t i = 0; i < shown; ++i) text += (i ? ", '" : "'") + parts[i]->name + "'";
+    if (parts.size() > shown) text += fmt::format(" and {} more ({})", parts.size() - shown, where);
+    return text;
+  };
+  const std::string thin_why = "it encloses no volume thicker than about two voxels (an open sheet, or thinner than the "
+                               "voxels); use a finer --resolution or --voxel-size to keep it";
+  if (vanished_thin.size() < 4) {
+    for (const Part* p : vanished_thin)
+      result.warnings.push_back(fmt::format("part '{}' vanished at voxel size {:.4g}: {}", p->name, p->voxel_size, thin_why));
+  } else {
+    result.warnings.push_back(fmt::format("{} parts vanished, each enclosing no volume thicker than about two of its voxels (open "
+                                          "sheets, or thinner than the voxels): {}; use a finer --resolution or --voxel-size to keep them",
+                                          vanished_thin.size(), names(vanished_thin)));
+  }
+  if (thin.size() < 4) {
+    for (const Part* p : thin)
+      result.warnings.push_back(fmt::format("part '{}' is thin: about {:.2f} voxels thick on average at voxel size {:.4g}; "
+                                            "details may be lost (use a finer --resolution)",
+                                            p->name, p->report["estimated_thickness_voxels"].get<double>(), p->voxel_size));
+  } else {
+    result.warnings.push_back(fmt::format("{} parts are thin, under two voxels thick on average: {}; details may be lost (use a "
+                                          "finer --resolution)",
+                                          thin.size(), names(thin, "each part's estimated_thickness_voxels in the report")));
+  }
+  auto earlier = [](const Part* p) {
+    std::string text;
+    for (std::size_t i = 0; i < p->cut_by.size() && i < 3; ++i) text += (i ? ", '" : "'") + p->cut_by[i] + "'";
+    if (p->cut_by.size() > 3) text += fmt::format(" and {} more", p->cut_by.size() - 3);
+    return text;
+  };
+  const std::string disjoint = "the parts are made disjoint in priority order (file order by default), each losing what "
+                               "earlier parts hold";
+  if (inside.size() < 4) {
+    for (const Part* p : inside)
+      result.warnings.push_back(fmt::format("part '{}' vanished: it lies inside the earlier part{} {}; {}; to keep it, list "
+                                            "it earlier in --priority or use --merge all",
+                                            p->name, p->cut_by.size() == 1 ? "" : "s", earlier(p), disjoint));
+  } else {
+    result.warnings.push_back(fmt::format("{} parts vanished, each lying inside earlier parts: {}; {}; to keep them, list "
+                                          "them earlier in --priority or use --merge all",
+                                          inside.size(), names(inside), disjoint));
+  }
+  // Kept, but mostly inside earlier parts: what is left is a sliver of the part.
+  if (mostly_inside.size() < 4) {
+    for (const Part* p : mostly_inside)
+      result.warnings.push_back(fmt::format("part '{}' lies mostly inside the earlier part{} {}: it keeps {:.0f}% of its volume; {}",
+                                            p->name, p->cut_by.size() == 1 ? "" : "s", earlier(p),
+                                            100 * p->report["volume_kept_by_disjoint_cuts"].get<double>(), disjoint));
+  } else {
+    result.warnings.push_back(fmt::format("{} parts lie mostly inside earlier parts and keep under half their volume: {}; {}",
+                                          mostly_inside.size(),
+                                          names(mostly_inside, "each part's volume_kept_by_disjoint_cuts in the report"), disjoint));
+  }
 }
 
 /// The bounds of a part's curvature-limited sizing field.
@@ -919,6 +996,8 @@ ConvertResult convert(const Mesh& source, const ConvertOptions& options) {
       Part& part = *order[i];
       const Part& earlier = *order[j];
       progress("disjoint", part.name, double(i) / order.size());
+      if (part.volume_before_disjoint < 0) part.volume_before_disjoint = part.level_set.enclosed_volume();
+      const double volume = part.level_set.enclosed_volume();
       if (earlier.voxel_size == part.voxel_size) {
         sdf::csg_difference(part.level_set, earlier.level_set, clearance_of(part));
       } else {
@@ -931,6 +1010,7 @@ ConvertResult convert(const Mesh& source, const ConvertOptions& options) {
         sdf::csg_difference(part.level_set, it->second, clearance_of(part));
         if (last_use.at(key) == k) in_other_voxels.erase(it);
       }
+      if (part.level_set.enclosed_volume() < volume * (1 - 1e-9)) part.cut_by.push_back(earlier.name);
       ++subtractions;
     }
   }
@@ -939,6 +1019,7 @@ ConvertResult convert(const Mesh& source, const ConvertOptions& options) {
   // --- isosurfaces ---------------------------------------------------------------------------
   t0 = Clock::now();
   std::vector<Part*> kept;
+  std::vector<const Part*> vanished_thin, vanished_inside, mostly_inside, thin;
   for (std::size_t i = 0; i < order.size(); ++i) {
     Part& part = *order[i];
     progress("isosurface", part.name, double(i) / order.size());
@@ -971,10 +1052,8 @@ ConvertResult convert(const Mesh& source, const ConvertOptions& options) {
     part.report["enclosed_volume_voxels"] = part.level_set.enclosed_volume();
     part.level_set = sdf::LevelSet();  // the voxels are not needed any more: free them early
     if (part.isosurface.triangles.empty()) {
-      result.warnings.push_back(fmt::format(
-          "part '{}' vanished at voxel size {:.4g}: it encloses no volume thicker than about two voxels (an open "
-          "sheet, or thinner than the voxels); use a finer --resolution or --voxel-size to keep it",
-          part.name, part.voxel_size));
+      // Inside voxels before the cuts and none after: the part lies inside earlier parts.
+      (part.volume_before_disjoint > 0 ? vanished_inside : vanished_thin).push_back(&part);
       continue;
     }
     const std::size_t fragments = drop_fragments(part.isosurface, 27.0 * std::pow(part.voxel_size, 3));
@@ -983,18 +1062,23 @@ ConvertResult convert(const Mesh& source, const ConvertOptions& options) {
                                           fragments, fragments == 1 ? "" : "s"));
     part.report["dropped_fragments"] = fragments;
     const double volume = part.report["enclosed_volume_voxels"].get<double>();
-    const double thickness = part.area > 0 ? 2.0 * volume / part.area : 0.0;  // a slab's thickness
+    // The part's own thickness, before the disjoint cuts took away what lies inside earlier parts
+    // (what is left of a joint helper poking out of a body is thin, the helper is not).
+    const double own_volume = part.volume_before_disjoint >= 0 ? part.volume_before_disjoint : volume;
+    const double thickness = part.area > 0 ? 2.0 * own_volume / part.area : 0.0;  // a slab's thickness
     part.report["estimated_thickness_voxels"] = thickness / part.voxel_size;
-    if (thickness < 2.0 * part.voxel_size)
-      result.warnings.push_back(fmt::format("part '{}' is thin: about {:.2f} voxels thick on average at voxel size {:.4g}; "
-                                            "details may be lost (use a finer --resolution)",
-                                            part.name, thickness / part.voxel_size, part.voxel_size));
+    if (part.volume_before_disjoint > 0) {
+      part.report["volume_kept_by_disjoint_cuts"] = volume / part.volume_before_disjoint;
+      if (volume < 0.5 * part.volume_before_disjoint) mostly_inside.push_back(&part);
+    }
+    if (thickness < 2.0 * part.voxel_size) thin.push_back(&part);
     bool iso_ok = false;
     part.report["isosurface"] = verify_topology(part.isosurface.points, part.isosurface.triangles, &iso_ok);
     part.iso_tree = std::make_unique<TriangleBVH>(part.isosurface.points, part.isosurface.triangles);
     part.source_tree = std::make_unique<TriangleBVH>(part.source.points, part.source.triangles);
     kept.push_back(&part);
   }
+  warn_part_losses(vanished_thin, vanished_inside, mostly_inside, thin, result);
   timings["isosurface"] = seconds_since(t0);
   if (kept.empty()) throw InputError("input", "no part encloses a volume at this resolution: nothing to convert");
 
