@@ -53,8 +53,8 @@ struct Part {
   double voxel_size = 0;
   sdf::LevelSet level_set;
   bool absorbed = false;  ///< merged into another part by a union
-  /// Inside voxels before the disjoint cuts took earlier parts away (-1: no cut reached it), and
-  /// the earlier parts whose cut took some of its voxels.
+  /// Enclosed volume before the disjoint cuts took earlier parts away (-1: no cut reached it),
+  /// and the earlier parts whose cut took some of it.
   double volume_before_disjoint = -1;
   std::vector<std::string> cut_by;
   sdf::TriangleSoup isosurface;
@@ -204,9 +204,8 @@ void warn_part_losses(const std::vector<const Part*>& vanished_thin, const std::
                       ConvertResult& result) {
   nlohmann::json list = nlohmann::json::array();
   for (const Part* p : vanished_thin) list.push_back({{"name", p->name}, {"voxel_size", p->voxel_size}, {"reason", "thin"}});
-  for (const Part* p : inside) {
+  for (const Part* p : inside)
     list.push_back({{"name", p->name}, {"voxel_size", p->voxel_size}, {"reason", "inside earlier parts"}, {"inside_of", p->cut_by}});
-  }
   if (!list.empty()) result.report["vanished_parts"] = std::move(list);
   auto names = [](const std::vector<const Part*>& parts, const char* where = "the report's vanished_parts lists them") {
     std::string text;
@@ -215,26 +214,36 @@ void warn_part_losses(const std::vector<const Part*>& vanished_thin, const std::
     if (parts.size() > shown) text += fmt::format(" and {} more ({})", parts.size() - shown, where);
     return text;
   };
+  // One warning per part, or one for all of them from four on.
+  auto warn = [&](const std::vector<const Part*>& parts, auto each, auto all) {
+    if (parts.size() < 4) {
+      for (const Part* p : parts) result.warnings.push_back(each(p));
+    } else {
+      result.warnings.push_back(all());
+    }
+  };
   const std::string thin_why = "it encloses no volume thicker than about two voxels (an open sheet, or thinner than the "
                                "voxels); use a finer --resolution or --voxel-size to keep it";
-  if (vanished_thin.size() < 4) {
-    for (const Part* p : vanished_thin)
-      result.warnings.push_back(fmt::format("part '{}' vanished at voxel size {:.4g}: {}", p->name, p->voxel_size, thin_why));
-  } else {
-    result.warnings.push_back(fmt::format("{} parts vanished, each enclosing no volume thicker than about two of its voxels (open "
-                                          "sheets, or thinner than the voxels): {}; use a finer --resolution or --voxel-size to keep them",
-                                          vanished_thin.size(), names(vanished_thin)));
-  }
-  if (thin.size() < 4) {
-    for (const Part* p : thin)
-      result.warnings.push_back(fmt::format("part '{}' is thin: about {:.2f} voxels thick on average at voxel size {:.4g}; "
-                                            "details may be lost (use a finer --resolution)",
-                                            p->name, p->report["estimated_thickness_voxels"].get<double>(), p->voxel_size));
-  } else {
-    result.warnings.push_back(fmt::format("{} parts are thin, under two voxels thick on average: {}; details may be lost (use a "
-                                          "finer --resolution)",
-                                          thin.size(), names(thin, "each part's estimated_thickness_voxels in the report")));
-  }
+  warn(
+      vanished_thin,
+      [&](const Part* p) { return fmt::format("part '{}' vanished at voxel size {:.4g}: {}", p->name, p->voxel_size, thin_why); },
+      [&] {
+        return fmt::format("{} parts vanished, each enclosing no volume thicker than about two of its voxels (open sheets, or "
+                           "thinner than the voxels): {}; use a finer --resolution or --voxel-size to keep them",
+                           vanished_thin.size(), names(vanished_thin));
+      });
+  warn(
+      thin,
+      [](const Part* p) {
+        return fmt::format("part '{}' is thin: about {:.2f} voxels thick on average at voxel size {:.4g}; details may be lost "
+                           "(use a finer --resolution)",
+                           p->name, p->report["estimated_thickness_voxels"].get<double>(), p->voxel_size);
+      },
+      [&] {
+        return fmt::format("{} parts are thin, under two voxels thick on average: {}; details may be lost (use a finer "
+                           "--resolution)",
+                           thin.size(), names(thin, "each part's estimated_thickness_voxels in the report"));
+      });
   auto earlier = [](const Part* p) {
     std::string text;
     for (std::size_t i = 0; i < p->cut_by.size() && i < 3; ++i) text += (i ? ", '" : "'") + p->cut_by[i] + "'";
@@ -243,27 +252,31 @@ void warn_part_losses(const std::vector<const Part*>& vanished_thin, const std::
   };
   const std::string disjoint = "the parts are made disjoint in priority order (file order by default), each losing what "
                                "earlier parts hold";
-  if (inside.size() < 4) {
-    for (const Part* p : inside)
-      result.warnings.push_back(fmt::format("part '{}' vanished: it lies inside the earlier part{} {}; {}; to keep it, list "
-                                            "it earlier in --priority or use --merge all",
-                                            p->name, p->cut_by.size() == 1 ? "" : "s", earlier(p), disjoint));
-  } else {
-    result.warnings.push_back(fmt::format("{} parts vanished, each lying inside earlier parts: {}; {}; to keep them, list "
-                                          "them earlier in --priority or use --merge all",
-                                          inside.size(), names(inside), disjoint));
-  }
+  warn(
+      inside,
+      [&](const Part* p) {
+        return fmt::format("part '{}' vanished: it lies inside the earlier part{} {}; {}; to keep it, list it earlier in "
+                           "--priority or use --merge all",
+                           p->name, p->cut_by.size() == 1 ? "" : "s", earlier(p), disjoint);
+      },
+      [&] {
+        return fmt::format("{} parts vanished, each lying inside earlier parts: {}; {}; to keep them, list them earlier in "
+                           "--priority or use --merge all",
+                           inside.size(), names(inside), disjoint);
+      });
   // Kept, but mostly inside earlier parts: what is left is a sliver of the part.
-  if (mostly_inside.size() < 4) {
-    for (const Part* p : mostly_inside)
-      result.warnings.push_back(fmt::format("part '{}' lies mostly inside the earlier part{} {}: it keeps {:.0f}% of its volume; {}",
-                                            p->name, p->cut_by.size() == 1 ? "" : "s", earlier(p),
-                                            100 * p->report["volume_kept_by_disjoint_cuts"].get<double>(), disjoint));
-  } else {
-    result.warnings.push_back(fmt::format("{} parts lie mostly inside earlier parts and keep under half their volume: {}; {}",
-                                          mostly_inside.size(),
-                                          names(mostly_inside, "each part's volume_kept_by_disjoint_cuts in the report"), disjoint));
-  }
+  warn(
+      mostly_inside,
+      [&](const Part* p) {
+        return fmt::format("part '{}' lies mostly inside the earlier part{} {}: it keeps {:.0f}% of its volume; {}", p->name,
+                           p->cut_by.size() == 1 ? "" : "s", earlier(p),
+                           100 * p->report["volume_kept_by_disjoint_cuts"].get<double>(), disjoint);
+      },
+      [&] {
+        return fmt::format("{} parts lie mostly inside earlier parts and keep under half their volume: {}; {}",
+                           mostly_inside.size(), names(mostly_inside, "each part's volume_kept_by_disjoint_cuts in the report"),
+                           disjoint);
+      });
 }
 
 /// The bounds of a part's curvature-limited sizing field.
@@ -991,13 +1004,15 @@ ConvertResult convert(const Mesh& source, const ConvertOptions& options) {
         if (earlier.voxel_size != part.voxel_size) last_use[{j, part.voxel_size}] = steps.size() - 1;
       }
     std::map<std::pair<std::size_t, double>, sdf::LevelSet> in_other_voxels;
+    std::vector<double> current_volume(order.size(), -1.0);  // of order[i], as the cuts go
     for (std::size_t k = 0; k < steps.size(); ++k) {
       const auto [i, j] = steps[k];
       Part& part = *order[i];
       const Part& earlier = *order[j];
       progress("disjoint", part.name, double(i) / order.size());
-      if (part.volume_before_disjoint < 0) part.volume_before_disjoint = part.level_set.enclosed_volume();
-      const double volume = part.level_set.enclosed_volume();
+      double& volume = current_volume[i];
+      if (volume < 0) volume = part.volume_before_disjoint = part.level_set.enclosed_volume();
+      const double before = volume;
       if (earlier.voxel_size == part.voxel_size) {
         sdf::csg_difference(part.level_set, earlier.level_set, clearance_of(part));
       } else {
@@ -1010,7 +1025,8 @@ ConvertResult convert(const Mesh& source, const ConvertOptions& options) {
         sdf::csg_difference(part.level_set, it->second, clearance_of(part));
         if (last_use.at(key) == k) in_other_voxels.erase(it);
       }
-      if (part.level_set.enclosed_volume() < volume * (1 - 1e-9)) part.cut_by.push_back(earlier.name);
+      volume = part.level_set.enclosed_volume();
+      if (volume < before * (1 - 1e-9)) part.cut_by.push_back(earlier.name);
       ++subtractions;
     }
   }
@@ -1052,8 +1068,9 @@ ConvertResult convert(const Mesh& source, const ConvertOptions& options) {
     part.report["enclosed_volume_voxels"] = part.level_set.enclosed_volume();
     part.level_set = sdf::LevelSet();  // the voxels are not needed any more: free them early
     if (part.isosurface.triangles.empty()) {
-      // Inside voxels before the cuts and none after: the part lies inside earlier parts.
-      (part.volume_before_disjoint > 0 ? vanished_inside : vanished_thin).push_back(&part);
+      // A voxel's volume or more before the cuts and none after: the part lies inside earlier
+      // parts. (An open sheet's volume is about zero, of either sign.)
+      (part.volume_before_disjoint > std::pow(part.voxel_size, 3) ? vanished_inside : vanished_thin).push_back(&part);
       continue;
     }
     const std::size_t fragments = drop_fragments(part.isosurface, 27.0 * std::pow(part.voxel_size, 3));
@@ -1067,7 +1084,7 @@ ConvertResult convert(const Mesh& source, const ConvertOptions& options) {
     const double own_volume = part.volume_before_disjoint >= 0 ? part.volume_before_disjoint : volume;
     const double thickness = part.area > 0 ? 2.0 * own_volume / part.area : 0.0;  // a slab's thickness
     part.report["estimated_thickness_voxels"] = thickness / part.voxel_size;
-    if (part.volume_before_disjoint > 0) {
+    if (part.volume_before_disjoint > std::pow(part.voxel_size, 3)) {
       part.report["volume_kept_by_disjoint_cuts"] = volume / part.volume_before_disjoint;
       if (volume < 0.5 * part.volume_before_disjoint) mostly_inside.push_back(&part);
     }
