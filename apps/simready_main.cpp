@@ -480,7 +480,7 @@ int main(int argc, char** argv) {
   convert->add_option("--snap-ratio", o.snap_ratio, "Cut: move an edge's end onto a seam instead of splitting closer "
                       "than this fraction of the edge (0.05 to 0.5)")->check(CLI::Range(0.05, 0.5));
   convert->add_option("--uv-tolerance", o.uv_tolerance, "Cut: remesh finer where the UVs inside a triangle stray from "
-                      "the source's by more than this many texels (default 1; 0: never)")->check(CLI::NonNegativeNumber);
+                      "the source's by more than this many texels, bisect them past half of it (default 1; 0: never)")->check(CLI::NonNegativeNumber);
   convert->add_option("--report", c.report, "Write every figure as JSON");
   convert->add_option("--report-dir", c.report_dir, "Write a visual report: DIR/index.html with renders of every part "
                       "(textured before / after, UV error, distance to the source, UV layout)");

@@ -369,11 +369,17 @@ TEST(UVTransfer, NearestOnSpotShowsBrokenFacesAndCutRemovesAlmostAll) {
   const auto& c = transferred(cut);
   EXPECT_LT(c["broken_faces_percent"].get<double>(), 0.02);
   // Refined where the UVs inside a triangle strayed by more than a texel (8 texels at most
-  // before, p99 0.87).
-  EXPECT_LT(c["texels"]["max"].get<double>(), 4.0);
-  EXPECT_LT(c["texels"]["p99"].get<double>(), 0.7);
+  // before, p99 0.87), then bisected where they stray by more than half a texel (p99 0.61 and
+  // max 2.86 before, 0.45 and 2.14 measured: what is left lies over the nostrils' grooves,
+  // narrower than a voxel, which the surface bridges).
+  EXPECT_LT(c["texels"]["max"].get<double>(), 2.5);
+  EXPECT_LE(c["texels"]["p99"].get<double>(), 0.5);
   EXPECT_LT(c["texels"]["p50"].get<double>(), 0.25);
   EXPECT_GE(cut["parts"][0]["uv"]["cut"]["refined_uv"]["rounds_kept"].get<int>(), 1);
+  const auto& bisected = cut["parts"][0]["uv"]["cut"]["bisected_uv"];
+  EXPECT_FALSE(bisected.contains("dropped"));
+  EXPECT_GT(bisected["split_edges"].get<std::size_t>(), 1000u);
+  EXPECT_LT(bisected["faces_over_tolerance"].get<std::size_t>(), bisected["first_faces_over_tolerance"].get<std::size_t>() / 2);
   // Slivers beside the seams whose UVs turned against their host took the host's map (14
   // flipped before), and the source's own folds are counted apart.
   EXPECT_EQ(c["flipped_faces"].get<std::size_t>(), 0u);
@@ -384,10 +390,11 @@ TEST(UVTransfer, NearestOnSpotShowsBrokenFacesAndCutRemovesAlmostAll) {
   EXPECT_GE(cut["parts"][0]["quality"]["min_angle_degrees"].get<double>(), 10.0);
 }
 
-/// Model, bound on broken faces (%), bound on faces with density in [0.5, 2] (%).
+/// Model, bound on broken faces (%), bound on faces with density in [0.5, 2] (%), smallest angle,
+/// bounds on the p99 and the largest error (texels).
 struct CutBounds {
   const char* path;
-  double broken_percent, density_inside_percent, min_angle_degrees;
+  double broken_percent, density_inside_percent, min_angle_degrees, p99_texels, max_texels;
 };
 void PrintTo(const CutBounds& b, std::ostream* os) { *os << b.path; }
 class UVCutModel : public ::testing::TestWithParam<CutBounds> {};
@@ -400,18 +407,22 @@ TEST_P(UVCutModel, CutKeepsTheSeamsAndTheSurfaceSimulationReady) {
   EXPECT_GT(c["faces"].get<std::size_t>(), 1000u);
   EXPECT_LT(c["broken_faces_percent"].get<double>(), GetParam().broken_percent);
   EXPECT_GE(c["density_ratio"]["inside_percent"].get<double>(), GetParam().density_inside_percent);
+  EXPECT_LE(c["texels"]["p99"].get<double>(), GetParam().p99_texels);
+  EXPECT_LE(c["texels"]["max"].get<double>(), GetParam().max_texels);
   // The second cut's needles and caps are flipped, collapsed or moved away.
   for (const auto& p : cut["parts"])
     EXPECT_GT(p["quality"]["min_angle_degrees"].get<double>(), GetParam().min_angle_degrees) << p["name"];
 }
 
 INSTANTIATE_TEST_SUITE_P(Data, UVCutModel,
-                         // Measured: density in [0.5, 2] bob 100%, tongue 100%, body 99.33% (the
+                         // Measured: density in [0.5, 2] bob 100%, tongue 100%, body 99.34% (the
                          // acceptance's 99.9% not met yet); smallest angle bob 9.8, tongue 14.7,
-                         // body 2.0.
-                         ::testing::Values(CutBounds{"classic_uv/bob_tri.obj", 0.1, 99.9, 8.0},
-                                           CutBounds{"anatomical_uv/sofa_tongue.obj", 0.5, 99.9, 12.0},
-                                           CutBounds{"anatomical_uv/makehuman_body_only_EXTRACTED.obj", 0.6, 99.0, 1.5}),
+                         // body 2.0; p99 and max: bob 0.41 and 1.06 texels (of its 2048^2
+                         // texture; 0.77 and 2.35 before the bisection), tongue 0.34 and 1.22,
+                         // body 0.40 and 473 (its broken faces straddle seams the cut missed).
+                         ::testing::Values(CutBounds{"classic_uv/bob_tri.obj", 0.1, 99.9, 8.0, 0.5, 2.0},
+                                           CutBounds{"anatomical_uv/sofa_tongue.obj", 0.5, 99.9, 12.0, 0.5, 2.0},
+                                           CutBounds{"anatomical_uv/makehuman_body_only_EXTRACTED.obj", 0.6, 99.0, 1.5, 0.5, 1e9}),
                          [](const auto& info) { return ::simready::test::test_name_from_path(info.param.path); });
 
 TEST(UVTransfer, MakehumanWithHelpersComesOutDisjointWithItsSkinMapped) {

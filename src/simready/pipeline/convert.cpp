@@ -33,6 +33,7 @@
 #include <memory>
 #include <numeric>
 #include <optional>
+#include <set>
 
 namespace simready::pipeline {
 namespace {
@@ -694,6 +695,196 @@ std::optional<metrics::UVFidelity> refine_uv_cut(Part& part, const uv::SourceAtl
   return f;
 }
 
+/// The UVs of a cut surface where they still stray from the source's map by more than the
+/// tolerance (after refine_uv_cut): bisections that leave the geometry as it is. Each triangle
+/// over the tolerance has its longest-edge propagation path followed to a terminal edge (the
+/// longest edge of both its triangles; Rivara 1997, "New longest-edge algorithms for the
+/// refinement and/or improvement of unstructured triangulations"), which is split at its
+/// midpoint; the new vertex takes its UV from each side's chart (the chart rule), or, on a
+/// triangle without a source (created surface), halfway between the edge's ends. The surface's
+/// planes do not change, so nor do its distance to the source, its intersections or its volume;
+/// the smallest angle drops by at most half. What the remesh cannot mend this way: a triangle
+/// across a sharp crease of the source (a coarse model's ridge) or across an edge where the
+/// source's map bends has UVs that stray in proportion to its size, and halving it halves that.
+/// Up to eight rounds, until no triangle is over the tolerance or the edges to split are shorter
+/// than min_length; the result is verified again (and dropped when it does not verify).
+/// \pre part.result is s's surface, verified
+/// \return s's fidelity on return, or none when nothing was split (then *f still holds)
+std::optional<metrics::UVFidelity> bisect_uv_strays(Part& part, const uv::SourceAtlas& atlas, uv::UVSurface& s,
+                                                    const metrics::UVFidelity& measured, const metrics::UVFidelityOptions& fo,
+                                                    double tolerance, double min_length, const ConvertOptions& options,
+                                                    double* tetgen_seconds, nlohmann::json& report) {
+  if (!(tolerance > 0)) return std::nullopt;
+  uv::UVSurface next = s;
+  metrics::UVFidelity f = measured;
+  std::size_t splits = 0;
+  std::vector<char> split(s.triangles.size(), 0);  // per triangle: a half of a split one
+  int rounds = 0;
+  const std::size_t first_over = static_cast<std::size_t>(
+      std::count_if(f.faces.begin(), f.faces.end(), [&](const metrics::FaceFidelity& x) { return x.max_error > tolerance; }));
+  for (; rounds < 8; ++rounds) {
+    auto& P = next.points;
+    auto& T = next.triangles;
+    const std::size_t nt = T.size();
+    // Edge -> (triangle, corner of the edge's start) on both sides.
+    std::map<std::pair<Index, Index>, std::array<std::pair<Index, int>, 2>> edges;
+    auto key = [](Index a, Index b) { return std::make_pair(std::min(a, b), std::max(a, b)); };
+    for (std::size_t t = 0; t < nt; ++t)
+      for (int k = 0; k < 3; ++k) {
+        auto& slot = edges.try_emplace(key(T[t][k], T[t][(k + 1) % 3]),
+                                       std::array<std::pair<Index, int>, 2>{{{kNone, 0}, {kNone, 0}}}).first->second;
+        slot[slot[0].first == kNone ? 0 : 1] = {static_cast<Index>(t), k};
+      }
+    auto longest = [&](Index t) {
+      int best = 0;
+      double len = -1;
+      for (int k = 0; k < 3; ++k) {
+        const double l = (P[T[t][k]] - P[T[t][(k + 1) % 3]]).squaredNorm();
+        if (l > len) len = l, best = k;
+      }
+      return best;
+    };
+    // Broken faces (a seam the cut missed: smaller triangles do not mend them) are left alone.
+    auto broken = [&](Index t) { return f.faces[t].max_error > fo.broken_texels; };
+    std::vector<std::pair<float, Index>> over;
+    for (std::size_t t = 0; t < nt; ++t)
+      if (f.faces[t].max_error > tolerance && !broken(static_cast<Index>(t))) over.push_back({f.faces[t].max_error, static_cast<Index>(t)});
+    if (over.empty()) break;
+    std::sort(over.rbegin(), over.rend());  // the worst first
+    std::vector<char> touched(nt, 0);
+    std::vector<std::pair<Index, Index>> to_split;
+    for (const auto& [error, start] : over) {
+      Index t = start;
+      for (int step = 0; step < 16; ++step) {
+        const int k = longest(t);
+        const Index a = T[t][k], b = T[t][(k + 1) % 3];
+        const auto& sides = edges.at(key(a, b));
+        const Index other = sides[0].first == t ? sides[1].first : sides[0].first;
+        if (other == kNone) break;  // a border: the surfaces here are closed, so never
+        if (longest(other) == (sides[0].first == t ? sides[1].second : sides[0].second)) {
+          if (!touched[t] && !touched[other] && !broken(t) && !broken(other) && (P[a] - P[b]).norm() > min_length) {
+            touched[t] = touched[other] = 1;
+            to_split.push_back({a, b});
+          }
+          break;
+        }
+        t = other;
+      }
+    }
+    if (to_split.empty()) break;
+    const std::vector<Vec3> normals = uv::vertex_normals(P, T);
+    std::set<std::pair<Index, Index>> seams;
+    for (const auto& e : next.seam_edges) seams.insert(key(e.first, e.second));
+    // Whether the UV triangle (x, y, z) keeps the turn of \p old_uv and a density (UV area over
+    // area) within [1/2, 2] of its host's: a midpoint whose closest source point lies across a
+    // fold from the edge's ends would flip or squeeze a half.
+    auto uv_ok = [&](const Vec3& x, const Vec3& y, const Vec3& z, const std::array<Vec2, 3>& uv, const std::array<Vec2, 3>& old_uv,
+                     const Vec3& n) {
+      const double turn = signed_area2(uv[0], uv[1], uv[2]), old_turn = signed_area2(old_uv[0], old_uv[1], old_uv[2]);
+      if (turn == 0 || (turn > 0) != (old_turn > 0)) return false;
+      const uv::Host h = atlas.locate((x + y + z) / 3.0, n);
+      if (!atlas.has_uv(h.triangle)) return true;
+      const Triangle& ht = atlas.triangles()[h.triangle];
+      const auto& A = atlas.points();
+      const double host_area2 = (A[ht[1]] - A[ht[0]]).cross(A[ht[2]] - A[ht[0]]).norm(), area2 = (y - x).cross(z - x).norm();
+      if (!(host_area2 > 0) || !(area2 > 0)) return true;
+      const double ratio = (std::abs(turn) / area2) / (std::abs(atlas.uv_area2(h.triangle)) / host_area2);
+      return ratio >= 0.5 && ratio <= 2.0;
+    };
+    for (const auto& [a, b] : to_split) {
+      const Index m = static_cast<Index>(P.size());
+      const Vec3 mid = 0.5 * (P[a] + P[b]);
+      const Vec3 n = (normals[a] + normals[b]).normalized();
+      // Each side's halves, checked before anything changes.
+      struct Half {
+        Index t;
+        Triangle first, second;
+        std::array<Vec2, 3> first_uv, second_uv;
+      };
+      std::vector<Half> halves;
+      bool ok = true;
+      for (const auto& [t, k] : edges.at(key(a, b))) {
+        // (x, y, z) with the edge x-y: (x, m, z) and (m, y, z).
+        const Triangle old = T[t];
+        const std::array<Vec2, 3> old_uv = next.uvs[t];
+        Vec2 uv_m = 0.5 * (old_uv[k] + old_uv[(k + 1) % 3]);
+        if (next.has_uv(t) && !next.created[t] && next.chart[t] != kNone)
+          uv_m = atlas.uv_at(atlas.locate(mid, n, next.chart[t]));
+        Triangle first = old, second = old;
+        std::array<Vec2, 3> first_uv = old_uv, second_uv = old_uv;
+        first[(k + 1) % 3] = m;
+        first_uv[(k + 1) % 3] = uv_m;
+        second[k] = m;
+        second_uv[k] = uv_m;
+        if (next.has_uv(t)) {
+          auto at = [&](Index v) -> const Vec3& { return v == m ? mid : P[v]; };
+          const Vec3 nt = triangle_normal(P, old).normalized();
+          ok = ok && uv_ok(at(first[0]), at(first[1]), at(first[2]), first_uv, old_uv, nt) &&
+               uv_ok(at(second[0]), at(second[1]), at(second[2]), second_uv, old_uv, nt);
+        }
+        halves.push_back({t, first, second, first_uv, second_uv});
+      }
+      if (!ok) continue;
+      P.push_back(mid);
+      for (const Half& h : halves) {
+        split[h.t] = 1;
+        split.push_back(1);
+        T[h.t] = h.first;
+        next.uvs[h.t] = h.first_uv;
+        T.push_back(h.second);
+        next.uvs.push_back(h.second_uv);
+        next.chart.push_back(next.chart[h.t]);
+        next.created.push_back(next.created[h.t]);
+      }
+      if (seams.count(key(a, b))) {
+        seams.erase(key(a, b));
+        seams.insert(key(a, m));
+        seams.insert(key(m, b));
+      }
+      ++splits;
+    }
+    next.seam_edges.assign(seams.begin(), seams.end());
+    f = metrics::measure_uv_fidelity(atlas, next, fo);
+  }
+  const std::size_t last_over = static_cast<std::size_t>(
+      std::count_if(f.faces.begin(), f.faces.end(), [&](const metrics::FaceFidelity& x) { return x.max_error > tolerance; }));
+  nlohmann::json r = {{"tolerance_texels", tolerance}, {"rounds", rounds}, {"split_edges", splits},
+                      {"first_faces_over_tolerance", first_over}, {"faces_over_tolerance", last_over},
+                      {"first_max_texels", measured.transferred.max}, {"max_texels", f.transferred.max}};
+  if (splits == 0) {
+    report["bisected_uv"] = std::move(r);
+    return std::nullopt;
+  }
+  const nlohmann::json quality = part.report["quality"], verification = part.report["verification"];
+  part.result = {next.points, next.triangles};
+  // Only faces that were not broken are split: a half that is broken now took a bad UV at its
+  // new vertex. (The other faces' figures move too, by their samples alone.)
+  double split_area = 0, broken_split_area = 0;
+  for (std::size_t t = 0; t < next.triangles.size(); ++t) {
+    if (!split[t]) continue;
+    const double area = triangle_normal(next.points, next.triangles[t]).norm();
+    split_area += area;
+    if (f.faces[t].max_error > fo.broken_texels) broken_split_area += area;
+  }
+  r["broken_split_area_percent"] = split_area > 0 ? 100 * broken_split_area / split_area : 0.0;
+  if (!verify_part(part, options.run_tetgen, tetgen_seconds) || broken_split_area > 0.005 * split_area) {
+    r["dropped"] = part.failures.empty() ? "broken halves" : "not simulation ready (" + part.failures.front() + ")";
+    part.result = {s.points, s.triangles};
+    part.report["quality"] = quality;
+    part.report["verification"] = verification;
+    part.failures.clear();
+    report["bisected_uv"] = std::move(r);
+    return std::nullopt;
+  }
+  report["bisected_uv"] = std::move(r);
+  s = std::move(next);
+  return f;
+}
+
+/// bisect_uv_strays works down to this fraction of --uv-tolerance (the remesh's refinement, to
+/// all of it).
+constexpr double kBisectTolerance = 0.5;
+
 /// Stage 2 for one part: UVs onto part.result by the chosen mode. The cut mode changes the
 /// surface (cut, then remeshed with the cuts hard) and verifies it again; when that result is
 /// not simulation ready it falls back to the unremeshed cut, then to island labelling on the
@@ -799,8 +990,13 @@ void transfer_part_uvs(Part& part, uv::TransferMode mode, const Mesh& tri, const
           if (!done)
             part.warnings.push_back("UV cut: the surface remeshed along the seams was not simulation ready (" +
                                     part.failures.front() + "); kept the cut without remeshing");
-          else
+          else {
             measured = refine_uv_cut(part, atlas, s, to, so, fo, options, tetgen_seconds, j["cut"]);
+            if (!measured) measured = metrics::measure_uv_fidelity(atlas, s, fo);
+            if (auto bisected = bisect_uv_strays(part, atlas, s, *measured, fo, kBisectTolerance * options.uv_tolerance,
+                                                 to.min_edge_length, options, tetgen_seconds, j["cut"]))
+              measured = std::move(bisected);
+          }
         } catch (const std::invalid_argument& e) {
           part.warnings.push_back(std::string("UV cut: not remeshed along the seams: ") + e.what());
         }
