@@ -707,9 +707,11 @@ std::optional<metrics::UVFidelity> refine_uv_cut(Part& part, const uv::SourceAtl
 /// across a sharp crease of the source (a coarse model's ridge) or across an edge where the
 /// source's map bends has UVs that stray in proportion to its size, and halving it halves that.
 /// Up to eight rounds, until no triangle is over the tolerance or the edges to split are shorter
-/// than min_length; the result is verified again (and dropped when it does not verify).
-/// \pre part.result is s's surface, verified
-/// \return s's fidelity on return, or none when nothing was split (then *f still holds)
+/// than min_length. Broken faces (a seam the cut missed) are not split. The result is verified
+/// again, and dropped when it does not verify or when split halves come out broken (over 0.5%
+/// of their area: a new vertex took a bad UV).
+/// \pre part.result is s's surface, verified; \p measured is s's fidelity
+/// \return s's fidelity on return, or none when s is left as it was
 std::optional<metrics::UVFidelity> bisect_uv_strays(Part& part, const uv::SourceAtlas& atlas, uv::UVSurface& s,
                                                     const metrics::UVFidelity& measured, const metrics::UVFidelityOptions& fo,
                                                     double tolerance, double min_length, const ConvertOptions& options,
