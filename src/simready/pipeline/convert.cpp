@@ -722,8 +722,11 @@ std::optional<metrics::UVFidelity> bisect_uv_strays(Part& part, const uv::Source
   std::size_t splits = 0;
   std::vector<char> split(s.triangles.size(), 0);  // per triangle: a half of a split one
   int rounds = 0;
-  const std::size_t first_over = static_cast<std::size_t>(
-      std::count_if(f.faces.begin(), f.faces.end(), [&](const metrics::FaceFidelity& x) { return x.max_error > tolerance; }));
+  auto count_over = [&](const metrics::UVFidelity& g) {
+    return static_cast<std::size_t>(
+        std::count_if(g.faces.begin(), g.faces.end(), [&](const metrics::FaceFidelity& x) { return x.max_error > tolerance; }));
+  };
+  const std::size_t first_over = count_over(f);
   for (; rounds < 8; ++rounds) {
     auto& P = next.points;
     auto& T = next.triangles;
@@ -820,9 +823,9 @@ std::optional<metrics::UVFidelity> bisect_uv_strays(Part& part, const uv::Source
         second_uv[k] = uv_m;
         if (next.has_uv(t)) {
           auto at = [&](Index v) -> const Vec3& { return v == m ? mid : P[v]; };
-          const Vec3 nt = triangle_normal(P, old).normalized();
-          ok = ok && uv_ok(at(first[0]), at(first[1]), at(first[2]), first_uv, old_uv, nt) &&
-               uv_ok(at(second[0]), at(second[1]), at(second[2]), second_uv, old_uv, nt);
+          const Vec3 old_normal = triangle_normal(P, old).normalized();
+          ok = ok && uv_ok(at(first[0]), at(first[1]), at(first[2]), first_uv, old_uv, old_normal) &&
+               uv_ok(at(second[0]), at(second[1]), at(second[2]), second_uv, old_uv, old_normal);
         }
         halves.push_back({t, first, second, first_uv, second_uv});
       }
@@ -848,8 +851,7 @@ std::optional<metrics::UVFidelity> bisect_uv_strays(Part& part, const uv::Source
     next.seam_edges.assign(seams.begin(), seams.end());
     f = metrics::measure_uv_fidelity(atlas, next, fo);
   }
-  const std::size_t last_over = static_cast<std::size_t>(
-      std::count_if(f.faces.begin(), f.faces.end(), [&](const metrics::FaceFidelity& x) { return x.max_error > tolerance; }));
+  const std::size_t last_over = count_over(f);
   nlohmann::json r = {{"tolerance_texels", tolerance}, {"rounds", rounds}, {"split_edges", splits},
                       {"first_faces_over_tolerance", first_over}, {"faces_over_tolerance", last_over},
                       {"first_max_texels", measured.transferred.max}, {"max_texels", f.transferred.max}};
@@ -869,7 +871,8 @@ std::optional<metrics::UVFidelity> bisect_uv_strays(Part& part, const uv::Source
     if (f.faces[t].max_error > fo.broken_texels) broken_split_area += area;
   }
   r["broken_split_area_percent"] = split_area > 0 ? 100 * broken_split_area / split_area : 0.0;
-  if (!verify_part(part, options.run_tetgen, tetgen_seconds) || broken_split_area > 0.005 * split_area) {
+  // The cheap check first: verifying runs TetGen.
+  if (broken_split_area > 0.005 * split_area || !verify_part(part, options.run_tetgen, tetgen_seconds)) {
     r["dropped"] = part.failures.empty() ? "broken halves" : "not simulation ready (" + part.failures.front() + ")";
     part.result = {s.points, s.triangles};
     part.report["quality"] = quality;
