@@ -474,4 +474,33 @@ TEST(WindingNumber, FastMatchesExactOnSpot) {
   EXPECT_GT(inside, 0);
 }
 
+TEST(WindingNumber, CoarseBetaNextToTheSurfaceStaysWithinItsDocumentedError) {
+  // The sign of a level set asks for w only at voxels next to the surface, and only for its side
+  // of 0.5: evaluate_with(q, 1.25) is documented to err by at most 0.135 there.
+  const std::string path = (simready::test::data_dir() / "classic_uv/spot_triangulated.obj").string();
+  if (!std::filesystem::exists(path))
+    GTEST_SKIP() << "real model not found: " << path << " (set SIMREADY_DATA_DIR to the data folder)";
+  const simready::Mesh mesh = simready::triangulate(simready::io::read_obj(path));
+  const std::vector<Triangle> triangles = simready::mesh_triangles(mesh);
+  const FastWindingNumber fast(mesh.points, triangles);
+  const simready::BoundingBox box = simready::bounding_box(mesh);
+  const double voxel = box.diagonal().maxCoeff() / 256.0;
+  std::mt19937 rng(12);
+  std::uniform_int_distribution<std::size_t> pick(0, triangles.size() - 1);
+  std::uniform_real_distribution<double> offset(-0.5 * voxel, 0.5 * voxel);
+  double coarse_error = 0, full_error = 0;
+  for (int i = 0; i < 400; ++i) {
+    const Triangle& t = triangles[pick(rng)];
+    const Vec3 q = (mesh.points[t[0]] + mesh.points[t[1]] + mesh.points[t[2]]) / 3.0 + Vec3(offset(rng), offset(rng), offset(rng));
+    const double exact = simready::exact_winding_number(mesh.points, triangles, q);
+    EXPECT_EQ(fast.evaluate_with(q, fast.beta()), fast(q));
+    coarse_error = std::max(coarse_error, std::abs(fast.evaluate_with(q, 1.25) - exact));
+    full_error = std::max(full_error, std::abs(fast(q) - exact));
+  }
+  std::printf("[ info     ] spot, 400 points within half a voxel of the surface: max error %.3g at beta 1.25, %.3g at beta 2\n",
+              coarse_error, full_error);
+  EXPECT_LT(coarse_error, 0.135);
+  EXPECT_LT(full_error, coarse_error);  // the coarse one does approximate more
+}
+
 }  // namespace

@@ -14,6 +14,7 @@
 #include <openvdb/tools/VolumeToMesh.h>
 #include <openvdb/tree/LeafManager.h>
 #include <tbb/parallel_for.h>
+#include <tbb/task_group.h>
 
 #include <algorithm>
 #include <array>
@@ -21,6 +22,7 @@
 #include <cmath>
 #include <atomic>
 #include <mutex>
+#include <optional>
 
 namespace simready::sdf {
 
@@ -193,6 +195,23 @@ class LeafCrossings {
   std::vector<std::pair<double, int>> crossings_;
 };
 
+/// Most winding numbers here only decide a side of 0.5, and next to a closed surface w is close
+/// to 0 or 1. So they are evaluated coarsely first (beta 1.25: on the data, at points within half
+/// a voxel of the surface, at most 0.135 off, on the chai3d heart's overlapping shells, and at
+/// most 0.05 off elsewhere, at a third of the cost of the full beta 2) and again at full accuracy
+/// only when the coarse value lands within kCoarseMargin of the threshold.
+constexpr double kCoarseBeta = 1.25;
+constexpr double kCoarseMargin = 0.35;
+
+/// w at \p query, accurate wherever it lies within kCoarseMargin of 0.5 and on the right side of
+/// 0.5 everywhere. \p refined counts the second evaluations.
+double winding_for_side(const FastWindingNumber& winding, const Vec3& query, std::atomic<std::size_t>* refined = nullptr) {
+  const double coarse = winding.evaluate_with(query, kCoarseBeta);
+  if (std::abs(coarse - 0.5) >= kCoarseMargin) return coarse;
+  if (refined) ++*refined;
+  return winding(query);
+}
+
 /// Signs the unsigned band by the winding number.
 ///
 /// In a leaf away from loose edges, w at every voxel follows from one evaluation and the signed
@@ -221,7 +240,11 @@ std::size_t sign_band(openvdb::FloatGrid& grid, const FastWindingNumber& winding
     const openvdb::Vec3d w = xform.indexToWorld(ijk);
     return winding(Vec3(w.x(), w.y(), w.z()));
   };
-  auto side_at = [&](const openvdb::Coord& ijk) { return winding_at(ijk) > 0.5 ? -1.0f : 1.0f; };
+  std::atomic<std::size_t> refinements{0};
+  auto side_at = [&](const openvdb::Coord& ijk) {
+    const openvdb::Vec3d p = xform.indexToWorld(ijk);
+    return winding_for_side(winding, Vec3(p.x(), p.y(), p.z()), &refinements) > 0.5 ? -1.0f : 1.0f;
+  };
   // Within 3 voxels of a loose edge the smooth part of w turns around the edge within a leaf.
   const std::vector<openvdb::Coord> loose = leaves_near_loose_edges(bvh, voxel_size, 3.0);
   // Unknown voxels are marked in a mask grid with the band's topology.
@@ -347,7 +370,7 @@ std::size_t sign_band(openvdb::FloatGrid& grid, const FastWindingNumber& winding
     queue.push_back(ijk);
     spread(head);
   }
-  return evaluations + extra;
+  return evaluations + extra + refinements;
 }
 
 /// Where the surface the winding number implies runs far from the mesh (a cap over a hole), the
@@ -384,7 +407,7 @@ std::size_t activate_caps(openvdb::FloatGrid& grid, const TriangleSoup& soup, co
   tbb::parallel_for(std::size_t(0), count, [&](std::size_t i) {
     const int a = static_cast<int>(i % nx), b = static_cast<int>((i / nx) % ny), c = static_cast<int>(i / (std::size_t(nx) * ny));
     const Vec3 p = lattice_point(a, b, c);
-    w[i] = static_cast<float>(winding(p));
+    w[i] = static_cast<float>(winding_for_side(winding, p));  // only its side is compared
     // Only "farther than a lattice edge or not" matters: a bounded query prunes most of the tree.
     const TriangleBVH::Hit hit = bvh.closest_point(p, kBlock * voxel_size);
     d[i] = static_cast<float>(hit.triangle == kNone ? kBlock * voxel_size : std::sqrt(hit.squared_distance));
@@ -495,26 +518,36 @@ std::shared_ptr<const RawIsosurface> mesh_isosurface(const openvdb::FloatGrid& g
 /// Origins of the 8^3 blocks (and their neighbours) holding an open edge of the isosurface.
 std::vector<openvdb::Coord> blocks_around_open_edges(const openvdb::FloatGrid& grid, const RawIsosurface& mesh) {
   const auto& points = mesh.points;
-  std::vector<std::pair<Index, Index>> edges;
-  auto add = [&](Index a, Index b) { edges.emplace_back(std::min(a, b), std::max(a, b)); };
-  for (const auto& t : mesh.triangles)
-    for (int k = 0; k < 3; ++k) add(t[k], t[(k + 1) % 3]);
-  for (const auto& q : mesh.quads)
-    for (int k = 0; k < 4; ++k) add(q[k], q[(k + 1) % 4]);
-  std::sort(edges.begin(), edges.end());
+  // Edges grouped by their smaller end, by a counting sort: linear, where a comparison sort of
+  // the ~2 million edges of a large isosurface took a tenth of a second.
+  std::vector<Index> first(points.size() + 1, 0);
+  auto for_each_edge = [&](auto&& visit) {
+    for (const auto& t : mesh.triangles)
+      for (int k = 0; k < 3; ++k) visit(t[k], t[(k + 1) % 3]);
+    for (const auto& q : mesh.quads)
+      for (int k = 0; k < 4; ++k) visit(q[k], q[(k + 1) % 4]);
+  };
+  for_each_edge([&](Index a, Index b) { ++first[std::min(a, b) + 1]; });
+  for (std::size_t i = 1; i < first.size(); ++i) first[i] += first[i - 1];
+  std::vector<Index> other(first.back()), cursor(first.begin(), first.end() - 1);
+  for_each_edge([&](Index a, Index b) { other[cursor[std::min(a, b)]++] = std::max(a, b); });
   std::vector<openvdb::Coord> blocks;
   const openvdb::math::Transform& xform = grid.constTransform();
-  for (std::size_t i = 0; i < edges.size();) {
-    std::size_t j = i + 1;
-    while (j < edges.size() && edges[j] == edges[i]) ++j;
-    if (j - i == 1) {
-      const openvdb::Coord ijk = xform.worldToIndexCellCentered(openvdb::Vec3d(points[edges[i].first]));
-      const openvdb::Coord origin(ijk.x() & ~7, ijk.y() & ~7, ijk.z() & ~7);
-      for (int dz = -8; dz <= 8; dz += 8)
-        for (int dy = -8; dy <= 8; dy += 8)
-          for (int dx = -8; dx <= 8; dx += 8) blocks.push_back(origin.offsetBy(dx, dy, dz));
+  for (std::size_t a = 0; a + 1 < first.size(); ++a) {
+    const auto begin = other.begin() + first[a], end = other.begin() + first[a + 1];
+    std::sort(begin, end);  // a handful of edges per point
+    for (auto i = begin; i != end;) {
+      auto j = i + 1;
+      while (j != end && *j == *i) ++j;
+      if (j - i == 1) {  // used by one face only: the isosurface ends there
+        const openvdb::Coord ijk = xform.worldToIndexCellCentered(openvdb::Vec3d(points[a]));
+        const openvdb::Coord origin(ijk.x() & ~7, ijk.y() & ~7, ijk.z() & ~7);
+        for (int dz = -8; dz <= 8; dz += 8)
+          for (int dy = -8; dy <= 8; dy += 8)
+            for (int dx = -8; dx <= 8; dx += 8) blocks.push_back(origin.offsetBy(dx, dy, dz));
+      }
+      i = j;
     }
-    i = j;
   }
   std::sort(blocks.begin(), blocks.end());
   blocks.erase(std::unique(blocks.begin(), blocks.end()), blocks.end());
@@ -564,13 +597,19 @@ LevelSet voxelize(const TriangleSoup& soup, double voxel_size, double band_voxel
   initialize_openvdb();
   const auto xform = openvdb::math::Transform::createLinearTransform(voxel_size);
   auto t0 = Clock::now();
+  // The winding number's hierarchy is built on one thread while OpenVDB computes the distances on
+  // the others: the build is serial, and the sign needs both.
+  std::optional<FastWindingNumber> built;
+  tbb::task_group building;
+  building.run([&] { built.emplace(soup.points, soup.triangles); });
   openvdb::FloatGrid::Ptr grid = unsigned_band(soup, *xform, band_voxels, false);
   const double distance_seconds = seconds_since(t0);
 
   // Sign from the winding number: by line crossings from one evaluation per leaf away from loose
   // edges, by evaluations next to the mesh and a spread elsewhere (sign_band).
   t0 = Clock::now();
-  const FastWindingNumber winding(soup.points, soup.triangles);
+  building.wait();
+  const FastWindingNumber& winding = *built;
   std::size_t leaves_by_crossings = 0;
   const std::size_t evaluated = sign_band(*grid, winding, voxel_size, &leaves_by_crossings);
   const auto caps_start = Clock::now();

@@ -181,9 +181,9 @@ void FastWindingNumber::build_expansions() {
   }
 }
 
-double FastWindingNumber::operator()(const Vec3& query) const {
+double FastWindingNumber::evaluate_with(const Vec3& query, double beta) const {
   const Cell* cells = cells_.data();
-  const double beta2 = beta_ * beta_;
+  const double beta2 = beta * beta;
   double sum = 0;
   Index stack[kStackSize];
   int top = 0;
