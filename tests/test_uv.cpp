@@ -390,6 +390,24 @@ TEST(UVTransfer, NearestOnSpotShowsBrokenFacesAndCutRemovesAlmostAll) {
   EXPECT_GE(cut["parts"][0]["quality"]["min_angle_degrees"].get<double>(), 10.0);
 }
 
+// The bisection mends triangles that stray because of their size. On the frog the whole map
+// strays by a few texels (43% of its area is over half a texel after the cut's remesh), so
+// halving triangles cuts that area by about a tenth per round and doubled the triangles in eight
+// rounds (20840 -> 39524) while the faces over the tolerance rose (7371 -> 8048); it now stops
+// after the first round that cuts the area by under a fifth.
+TEST(UVTransfer, BisectionStopsWhereSmallerTrianglesDoNotHelp) {
+  SIMREADY_REQUIRE_MODEL(path, "broken_uv/sofa_frog_body.obj");
+  const nlohmann::json cut = convert_uv(path, "cut");
+  const auto& part = cut["parts"][0];
+  const auto& bisected = part["uv"]["cut"]["bisected_uv"];
+  ASSERT_TRUE(bisected.contains("stopped")) << bisected.dump();
+  EXPECT_GT(bisected["first_area_percent_over_tolerance"].get<double>(), 20.0);
+  EXPECT_LE(bisected["rounds"].get<int>(), 2);
+  const double before = part["uv"]["cut"]["triangles"].get<double>();
+  EXPECT_LT(part["quality"]["triangles"].get<double>(), 1.25 * before);
+  EXPECT_TRUE(cut["total"]["simulation_ready"].get<bool>());
+}
+
 /// Model, bound on broken faces (%), bound on faces with density in [0.5, 2] (%), smallest angle,
 /// bounds on the p99 and the largest error (texels).
 struct CutBounds {

@@ -706,8 +706,8 @@ std::optional<metrics::UVFidelity> refine_uv_cut(Part& part, const uv::SourceAtl
 /// the smallest angle drops by at most half. What the remesh cannot mend this way: a triangle
 /// across a sharp crease of the source (a coarse model's ridge) or across an edge where the
 /// source's map bends has UVs that stray in proportion to its size, and halving it halves that.
-/// Up to eight rounds, until no triangle is over the tolerance or the edges to split are shorter
-/// than min_length. Broken faces (a seam the cut missed) are not split. The result is verified
+/// Up to eight rounds, until no triangle is over the tolerance, the edges to split are shorter
+/// than min_length, or a round cuts the area over the tolerance by under a fifth. Broken faces (a seam the cut missed) are not split. The result is verified
 /// again, and dropped when it does not verify or when split halves come out broken (over 0.5%
 /// of their area: a new vertex took a bad UV).
 /// \pre part.result is s's surface, verified; \p measured is s's fidelity
@@ -727,7 +727,22 @@ std::optional<metrics::UVFidelity> bisect_uv_strays(Part& part, const uv::Source
         std::count_if(g.faces.begin(), g.faces.end(), [&](const metrics::FaceFidelity& x) { return x.max_error > tolerance; }));
   };
   const std::size_t first_over = count_over(f);
-  for (; rounds < 8; ++rounds) {
+  // The share of the surface's area the rounds work on: over the tolerance, not broken. Where a
+  // round cannot cut it by a fifth, the error is not in the triangles' size (the frog's whole map
+  // strays by a few texels from its source), and more rounds would only multiply the triangles.
+  auto area_over = [&](const metrics::UVFidelity& g, const uv::UVSurface& u) {
+    double over = 0, all = 0;
+    for (std::size_t t = 0; t < u.triangles.size(); ++t) {
+      const double area = triangle_normal(u.points, u.triangles[t]).norm();
+      all += area;
+      if (g.faces[t].max_error > tolerance && g.faces[t].max_error <= fo.broken_texels) over += area;
+    }
+    return all > 0 ? over / all : 0.0;
+  };
+  const double first_area_over = area_over(f, next);
+  double area_before = first_area_over;
+  bool stalled = false;
+  for (; rounds < 8 && !stalled; ++rounds) {
     auto& P = next.points;
     auto& T = next.triangles;
     const std::size_t nt = T.size();
@@ -850,11 +865,18 @@ std::optional<metrics::UVFidelity> bisect_uv_strays(Part& part, const uv::Source
     }
     next.seam_edges.assign(seams.begin(), seams.end());
     f = metrics::measure_uv_fidelity(atlas, next, fo);
+    const double area_after = area_over(f, next);
+    stalled = area_after > 0.8 * area_before;
+    area_before = area_after;
   }
   const std::size_t last_over = count_over(f);
   nlohmann::json r = {{"tolerance_texels", tolerance}, {"rounds", rounds}, {"split_edges", splits},
                       {"first_faces_over_tolerance", first_over}, {"faces_over_tolerance", last_over},
+                      {"first_area_percent_over_tolerance", 100 * first_area_over},
+                      {"area_percent_over_tolerance", 100 * area_before},
+                      {"stopped", stalled ? "a round cut the area over the tolerance by under a fifth" : ""},
                       {"first_max_texels", measured.transferred.max}, {"max_texels", f.transferred.max}};
+  if (!stalled) r.erase("stopped");
   if (splits == 0) {
     report["bisected_uv"] = std::move(r);
     return std::nullopt;
