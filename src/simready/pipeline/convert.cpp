@@ -707,9 +707,10 @@ std::optional<metrics::UVFidelity> refine_uv_cut(Part& part, const uv::SourceAtl
 /// across a sharp crease of the source (a coarse model's ridge) or across an edge where the
 /// source's map bends has UVs that stray in proportion to its size, and halving it halves that.
 /// Up to eight rounds, until no triangle is over the tolerance, the edges to split are shorter
-/// than min_length, or a round cuts the area over the tolerance by under a fifth. Broken faces (a seam the cut missed) are not split. The result is verified
-/// again, and dropped when it does not verify or when split halves come out broken (over 0.5%
-/// of their area: a new vertex took a bad UV).
+/// than min_length, or a round cuts the area over the tolerance by under a fifth. Broken faces
+/// (a seam the cut missed) are not split. The result is verified again, and dropped when it does
+/// not verify or when split halves come out broken (over 0.5% of their area: a new vertex took a
+/// bad UV).
 /// \pre part.result is s's surface, verified; \p measured is s's fidelity
 /// \return s's fidelity on return, or none when s is left as it was
 std::optional<metrics::UVFidelity> bisect_uv_strays(Part& part, const uv::SourceAtlas& atlas, uv::UVSurface& s,
@@ -874,9 +875,8 @@ std::optional<metrics::UVFidelity> bisect_uv_strays(Part& part, const uv::Source
                       {"first_faces_over_tolerance", first_over}, {"faces_over_tolerance", last_over},
                       {"first_area_percent_over_tolerance", 100 * first_area_over},
                       {"area_percent_over_tolerance", 100 * area_before},
-                      {"stopped", stalled ? "a round cut the area over the tolerance by under a fifth" : ""},
                       {"first_max_texels", measured.transferred.max}, {"max_texels", f.transferred.max}};
-  if (!stalled) r.erase("stopped");
+  if (stalled) r["stopped"] = "a round cut the area over the tolerance by under a fifth";
   if (splits == 0) {
     report["bisected_uv"] = std::move(r);
     return std::nullopt;

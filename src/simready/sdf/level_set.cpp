@@ -196,15 +196,14 @@ class LeafCrossings {
 };
 
 /// Most winding numbers here only decide a side of 0.5, and next to a closed surface w is close
-/// to 0 or 1. So they are evaluated coarsely first (beta 1.25: on the data, at points within half
-/// a voxel of the surface, at most 0.135 off, on the chai3d heart's overlapping shells, and at
-/// most 0.05 off elsewhere, at a third of the cost of the full beta 2) and again at full accuracy
-/// only when the coarse value lands within kCoarseMargin of the threshold.
+/// to 0 or 1. So they are evaluated coarsely first (FastWindingNumber::evaluate_with documents
+/// the error of beta 1.25, at most 0.135 on the data) and again at full accuracy only when the
+/// coarse value lands within kCoarseMargin (2.6 times that error) of the threshold.
 constexpr double kCoarseBeta = 1.25;
 constexpr double kCoarseMargin = 0.35;
 
-/// w at \p query, accurate wherever it lies within kCoarseMargin of 0.5 and on the right side of
-/// 0.5 everywhere. \p refined counts the second evaluations.
+/// w at \p query: accurate where it lies within kCoarseMargin of 0.5, coarse but on the right
+/// side of 0.5 elsewhere. \p refined, when given, counts the second evaluations.
 double winding_for_side(const FastWindingNumber& winding, const Vec3& query, std::atomic<std::size_t>* refined = nullptr) {
   const double coarse = winding.evaluate_with(query, kCoarseBeta);
   if (std::abs(coarse - 0.5) >= kCoarseMargin) return coarse;

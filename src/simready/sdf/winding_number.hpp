@@ -50,9 +50,9 @@ class FastWindingNumber {
   double operator()(const Vec3& query) const { return evaluate_with(query, beta_); }
   /// The same with another accuracy/speed trade-off than the one built with, for callers that
   /// need only the side of a threshold and refine where a coarse value lands near it. On the
-  /// models in ../shared/data, at points within half a voxel of the surface, beta 1.25 errs by at
-  /// most 0.135 (the overlapping shells of the chai3d heart; 0.05 elsewhere) at a third of the
-  /// cost of beta 2. The expansions are the same, so any beta > 1 works without a rebuild.
+  /// models in ../shared/data, at points within half a voxel of the surface, beta 1.25 errs by
+  /// at most 0.135 (the overlapping shells of the chai3d heart; about 0.05 elsewhere) at a third
+  /// of the cost of beta 2. The expansions are the same, so any beta > 1 works without a rebuild.
   /// \pre beta > 1
   double evaluate_with(const Vec3& query, double beta) const;
   /// out[i] = (*this)(queries[i]), evaluated in parallel with oneTBB.
