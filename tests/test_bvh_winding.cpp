@@ -14,6 +14,7 @@
 #include <cstdio>
 #include <limits>
 #include <map>
+#include <memory>
 #include <random>
 
 using simready::FastWindingNumber;
@@ -450,14 +451,24 @@ TEST(WindingNumber, DegenerateTrianglesContributeNothing) {
   EXPECT_THROW(FastWindingNumber(sphere.points, sphere.triangles, 1.0), std::invalid_argument);
 }
 
-TEST(WindingNumber, FastMatchesExactOnSpot) {
-  const std::string path = (simready::test::data_dir() / "classic_uv/spot_triangulated.obj").string();
-  if (!std::filesystem::exists(path))
-    GTEST_SKIP() << "real model not found: " << path << " (set SIMREADY_DATA_DIR to the data folder)";
-  const simready::Mesh mesh = simready::triangulate(simready::io::read_obj(path));
-  const std::vector<Triangle> triangles = simready::mesh_triangles(mesh);
-  const FastWindingNumber fast(mesh.points, triangles);
-  const simready::BoundingBox box = simready::bounding_box(mesh);
+/// Spot's triangles and their fast winding number (the test is skipped without the data).
+class WindingNumberOnSpot : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    SIMREADY_REQUIRE_MODEL(path, "classic_uv/spot_triangulated.obj");
+    mesh = simready::triangulate(simready::io::read_obj(path));
+    triangles = simready::mesh_triangles(mesh);
+    winding = std::make_unique<FastWindingNumber>(mesh.points, triangles);
+    box = simready::bounding_box(mesh);
+  }
+  simready::Mesh mesh;
+  std::vector<Triangle> triangles;
+  std::unique_ptr<FastWindingNumber> winding;
+  simready::BoundingBox box;
+};
+
+TEST_F(WindingNumberOnSpot, FastMatchesExact) {
+  const FastWindingNumber& fast = *winding;
   std::mt19937 rng(11);
   std::uniform_real_distribution<double> u(0, 1);
   double max_error = 0;
@@ -474,16 +485,10 @@ TEST(WindingNumber, FastMatchesExactOnSpot) {
   EXPECT_GT(inside, 0);
 }
 
-TEST(WindingNumber, CoarseBetaNextToTheSurfaceStaysWithinItsDocumentedError) {
+TEST_F(WindingNumberOnSpot, CoarseBetaNextToTheSurfaceStaysWithinItsDocumentedError) {
   // The sign of a level set asks for w only at voxels next to the surface, and only for its side
   // of 0.5: evaluate_with(q, 1.25) is documented to err by at most 0.135 there.
-  const std::string path = (simready::test::data_dir() / "classic_uv/spot_triangulated.obj").string();
-  if (!std::filesystem::exists(path))
-    GTEST_SKIP() << "real model not found: " << path << " (set SIMREADY_DATA_DIR to the data folder)";
-  const simready::Mesh mesh = simready::triangulate(simready::io::read_obj(path));
-  const std::vector<Triangle> triangles = simready::mesh_triangles(mesh);
-  const FastWindingNumber fast(mesh.points, triangles);
-  const simready::BoundingBox box = simready::bounding_box(mesh);
+  const FastWindingNumber& fast = *winding;
   const double voxel = box.diagonal().maxCoeff() / 256.0;
   std::mt19937 rng(12);
   std::uniform_int_distribution<std::size_t> pick(0, triangles.size() - 1);
