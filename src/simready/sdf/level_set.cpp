@@ -235,14 +235,14 @@ std::size_t sign_band(openvdb::FloatGrid& grid, const FastWindingNumber& winding
   const float evaluate_below = static_cast<float>(0.5 * voxel_size);  // pins the side next to the mesh
   const openvdb::math::Transform& xform = grid.constTransform();
   const TriangleBVH& bvh = winding.hierarchy();
-  auto winding_at = [&](const openvdb::Coord& ijk) {
-    const openvdb::Vec3d w = xform.indexToWorld(ijk);
-    return winding(Vec3(w.x(), w.y(), w.z()));
+  auto position_of = [&](const openvdb::Coord& ijk) {
+    const openvdb::Vec3d p = xform.indexToWorld(ijk);
+    return Vec3(p.x(), p.y(), p.z());
   };
+  auto winding_at = [&](const openvdb::Coord& ijk) { return winding(position_of(ijk)); };
   std::atomic<std::size_t> refinements{0};
   auto side_at = [&](const openvdb::Coord& ijk) {
-    const openvdb::Vec3d p = xform.indexToWorld(ijk);
-    return winding_for_side(winding, Vec3(p.x(), p.y(), p.z()), &refinements) > 0.5 ? -1.0f : 1.0f;
+    return winding_for_side(winding, position_of(ijk), &refinements) > 0.5 ? -1.0f : 1.0f;
   };
   // Within 3 voxels of a loose edge the smooth part of w turns around the edge within a leaf.
   const std::vector<openvdb::Coord> loose = leaves_near_loose_edges(bvh, voxel_size, 3.0);
