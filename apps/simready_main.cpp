@@ -479,6 +479,9 @@ int main(int argc, char** argv) {
   // makehuman hair ran for over an hour at 0 and grew to 9 GB).
   convert->add_option("--snap-ratio", o.snap_ratio, "Cut: move an edge's end onto a seam instead of splitting closer "
                       "than this fraction of the edge (0.05 to 0.5)")->check(CLI::Range(0.05, 0.5));
+  convert->add_option("--uv-jump", o.uv_jump_texels, "Cut: where the source's UVs jump inside one chart (the sides of "
+                      "a thin sheet, a gap the voxels closed) by more than this many texels, cut there like at a seam "
+                      "(default 2; 0: never)")->check(CLI::NonNegativeNumber);
   convert->add_option("--uv-tolerance", o.uv_tolerance, "Cut: remesh finer where the UVs inside a triangle stray from "
                       "the source's by more than this many texels, bisect them past half of it (default 1; 0: never)")->check(CLI::NonNegativeNumber);
   convert->add_option("--report", c.report, "Write every figure as JSON");

@@ -224,6 +224,90 @@ TEST(SourceAtlas, CutFindsAChartInsideATriangleWhoseCornersShareAnother) {
   EXPECT_LT(f.transferred.p95, 0.5);
 }
 
+TEST(SourceAtlas, CutSeparatesTheSidesOfAGapInsideOneChart) {
+  // One chart: a sheet in z = 0 over x in [-1, 1], y in [0, 1] with a groove along y (width
+  // 0.01, depth 0.3), its UVs the arc length across the profile. A flat target over the groove,
+  // as stage 1 leaves a gap narrower than its voxels: its points left of x = 0 project onto the
+  // groove's left rim, those right of it onto the right rim, 0.21 apart in UV (215 texels) although both
+  // rims lie in one chart. The cut must split the target there; without it, the triangles over
+  // the groove interpolate across it.
+  const double e = 0.005, depth = 0.3;
+  const std::vector<Vec2> profile = {{-1, 0}, {-e, 0}, {-e, -depth}, {e, -depth}, {e, 0}, {1, 0}};
+  const std::vector<int> pieces = {10, 3, 1, 3, 10};
+  std::vector<Vec2> across;  // (x, z) points of the profile
+  std::vector<double> arc;
+  double length = 0;
+  across.push_back(profile[0]);
+  arc.push_back(0);
+  for (std::size_t k = 0; k + 1 < profile.size(); ++k)
+    for (int i = 1; i <= pieces[k]; ++i) {
+      across.push_back(profile[k] + (profile[k + 1] - profile[k]) * (double(i) / pieces[k]));
+      length += (profile[k + 1] - profile[k]).norm() / pieces[k];
+      arc.push_back(length);
+    }
+  Mesh m;
+  m.part_names = {"grooved sheet"};
+  const int rows = 10, columns = static_cast<int>(across.size());
+  for (int j = 0; j <= rows; ++j)
+    for (int i = 0; i < columns; ++i) {
+      m.points.emplace_back(across[i].x(), double(j) / rows, across[i].y());
+      m.uvs.emplace_back(0.05 + 0.9 * arc[i] / length, 0.05 + 0.9 * double(j) / rows);
+    }
+  for (int j = 0; j < rows; ++j)
+    for (int i = 0; i + 1 < columns; ++i) {
+      const Index q[4] = {Index(j * columns + i), Index(j * columns + i + 1), Index((j + 1) * columns + i + 1),
+                          Index((j + 1) * columns + i)};
+      m.add_face(q, q, 4, 0, kNone);
+    }
+  const uv::SourceAtlas atlas(triangulate(m), {});
+  ASSERT_EQ(atlas.num_charts(), 1u);
+  // The target: 9 x 4 quads over x in [-0.9, 0.9], y in [0.1, 0.9] (no vertex on x = 0).
+  std::vector<Vec3> points;
+  std::vector<Triangle> triangles;
+  for (int j = 0; j <= 4; ++j)
+    for (int i = 0; i <= 9; ++i) points.emplace_back(-0.9 + 0.2 * i, 0.1 + 0.2 * j, 0.0);
+  for (int j = 0; j < 4; ++j)
+    for (int i = 0; i < 9; ++i) {
+      const Index a = Index(j * 10 + i), b = a + 1, c = a + 11, d = a + 10;
+      triangles.push_back({a, b, c});
+      triangles.push_back({a, c, d});
+    }
+  // The target faces the way the atlas oriented the sheet (normal agreement picks the hosts).
+  if (atlas.normal(atlas.locate(Vec3(-0.5, 0.5, 0)).triangle).z() < 0)
+    for (Triangle& t : triangles) std::swap(t[1], t[2]);
+  metrics::UVFidelityOptions fo;
+  fo.texture_width = fo.texture_height = 1024;
+  fo.match_tolerance = 1e-3;
+  uv::TransferOptions o;
+  o.created_distance = 0.5;
+  o.min_edge_length = 1e-3;
+  const uv::UVSurface whole = uv::cut_along_seams(atlas, points, triangles, o);
+  EXPECT_EQ(whole.jump_cuts, 0u);
+  EXPECT_GE(metrics::measure_uv_fidelity(atlas, whole, fo).transferred.broken_faces, 8u);  // the 8 over the groove
+
+  o.jump = 2.0 / 1024;
+  const uv::UVSurface cut = uv::cut_along_seams(atlas, points, triangles, o);
+  EXPECT_GE(cut.jump_cuts, 4u);
+  const metrics::UVFidelity f = metrics::measure_uv_fidelity(atlas, cut, fo);
+  EXPECT_EQ(f.transferred.broken_faces, 0u);
+  EXPECT_LT(f.transferred.max, 2.0);  // the rims' kinks inside the triangles beside the cut
+  EXPECT_EQ(f.transferred.flipped_faces, 0u);
+  // No triangle has corners on both sides, and the jump's edges are seams (hard edges for the
+  // remesh): they run along x = 0 from y = 0.1 to 0.9.
+  for (const Triangle& t : cut.triangles) {
+    double lo = 1, hi = -1;
+    for (Index v : t) lo = std::min(lo, cut.points[v].x()), hi = std::max(hi, cut.points[v].x());
+    EXPECT_FALSE(lo < -1e-3 && hi > 1e-3) << "a triangle from x = " << lo << " to " << hi;
+  }
+  double seam_length = 0;
+  for (const auto& [a, b] : cut.seam_edges) {
+    EXPECT_NEAR(cut.points[a].x(), 0.0, 1e-3);
+    EXPECT_NEAR(cut.points[b].x(), 0.0, 1e-3);
+    seam_length += (cut.points[a] - cut.points[b]).norm();
+  }
+  EXPECT_NEAR(seam_length, 0.8, 1e-3);
+}
+
 TEST(UVFidelity, DensityIsJudgedAgainstTheHostsUnderTheFaceAndNotBelowTheTexel) {
   // One chart over the unit square in z = 0 as three strips along x; the middle strip
   // (x in [0.49, 0.51]) is compressed 20 times in u, as a sliver of a real atlas can be.
@@ -370,9 +454,10 @@ TEST(UVTransfer, NearestOnSpotShowsBrokenFacesAndCutRemovesAlmostAll) {
   EXPECT_LT(c["broken_faces_percent"].get<double>(), 0.02);
   // Refined where the UVs inside a triangle strayed by more than a texel (8 texels at most
   // before, p99 0.87), then bisected where they stray by more than half a texel (p99 0.61 and
-  // max 2.86 before, 0.45 and 2.14 measured: what is left lies over the nostrils' grooves,
-  // narrower than a voxel, which the surface bridges).
-  EXPECT_LT(c["texels"]["max"].get<double>(), 2.5);
+  // max 2.86 before, 0.45 and 2.14 after), and cut where the map jumps over the nostrils'
+  // grooves, narrower than a voxel, which the surface bridges (max 1.95 measured).
+  EXPECT_LE(c["texels"]["max"].get<double>(), 2.0);
+  EXPECT_GT(cut["parts"][0]["uv"]["cut"]["jump_cuts"].get<std::size_t>(), 10u);
   EXPECT_LE(c["texels"]["p99"].get<double>(), 0.5);
   EXPECT_LT(c["texels"]["p50"].get<double>(), 0.25);
   EXPECT_GE(cut["parts"][0]["uv"]["cut"]["refined_uv"]["rounds_kept"].get<int>(), 1);
@@ -433,14 +518,18 @@ TEST_P(UVCutModel, CutKeepsTheSeamsAndTheSurfaceSimulationReady) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Data, UVCutModel,
-                         // Measured: density in [0.5, 2] bob 100%, tongue 100%, body 99.34% (the
-                         // acceptance's 99.9% not met yet); smallest angle bob 9.8, tongue 14.7,
-                         // body 2.0; p99 and max: bob 0.41 and 1.06 texels (of its 2048^2
-                         // texture; 0.77 and 2.35 before the bisection), tongue 0.34 and 1.22,
-                         // body 0.40 and 473 (its broken faces straddle seams the cut missed).
+                         // Measured: density in [0.5, 2] bob 100%, tongue 100%, body 99.48% (the
+                         // acceptance's 99.9% not met yet), blub 94.4%; smallest angle bob 9.8,
+                         // tongue 14.7, body 2.0, blub 3.3; p99 and max: bob 0.42 and 1.3 texels
+                         // (of its 2048^2 texture; 0.77 and 2.35 before the bisection), tongue
+                         // 0.34 and 1.22, body 0.34 and 474 (the closed lips). Broken faces: body
+                         // 0.34% and blub 2.5% before the jumps inside a chart were cut (toes,
+                         // lips, the rims of blub's fins, thinner than a voxel), 0.06% and 0.15%
+                         // after.
                          ::testing::Values(CutBounds{"classic_uv/bob_tri.obj", 0.1, 99.9, 8.0, 0.5, 2.0},
                                            CutBounds{"anatomical_uv/sofa_tongue.obj", 0.5, 99.9, 12.0, 0.5, 2.0},
-                                           CutBounds{"anatomical_uv/makehuman_body_only_EXTRACTED.obj", 0.6, 99.0, 1.5, 0.5, 1e9}),
+                                           CutBounds{"anatomical_uv/makehuman_body_only_EXTRACTED.obj", 0.15, 99.3, 1.5, 0.5, 1e9},
+                                           CutBounds{"classic_uv/blub_control_mesh.obj", 0.4, 94.0, 2.5, 2.0, 1e9}),
                          [](const auto& info) { return ::simready::test::test_name_from_path(info.param.path); });
 
 TEST(UVTransfer, MakehumanWithHelpersComesOutDisjointWithItsSkinMapped) {

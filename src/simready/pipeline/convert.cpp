@@ -947,6 +947,9 @@ void transfer_part_uvs(Part& part, uv::TransferMode mode, const Mesh& tri, const
   // A UV triangle turned against its host (a sliver beside a seam) takes the host's map when
   // that moves no corner by more than half the broken-face threshold.
   to.flip_repair = 2.0 / std::max(texels[0], texels[1]);
+  // Jumps of the closest-point map inside a chart: cut where the sides disagree by more than
+  // --uv-jump texels.
+  to.jump = options.uv_jump_texels > 0 ? options.uv_jump_texels / std::max(texels[0], texels[1]) : 0.0;
   // The slivers of the cut: a needle's tiny edge (under a quarter voxel) collapses, a seam vertex
   // only where the seam moves by under a quarter texel.
   uv::SliverOptions so;
@@ -991,6 +994,7 @@ void transfer_part_uvs(Part& part, uv::TransferMode mode, const Mesh& tri, const
     case uv::TransferMode::cut: {
       uv::UVSurface cut = uv::cut_along_seams(atlas, before.points, before.triangles, to);
       j["cut"] = {{"split_edges", cut.split_edges},
+                  {"jump_cuts", cut.jump_cuts},
                   {"snapped_vertices", cut.snapped_vertices},
                   {"inserted_junctions", cut.inserted_junctions},
                   {"seam_edges", cut.seam_edges.size()},
@@ -1005,6 +1009,7 @@ void transfer_part_uvs(Part& part, uv::TransferMode mode, const Mesh& tri, const
           uv::SliverStats slivers;
           done = remesh_cut(part, atlas, cut, to, so, options, false, tetgen_seconds, &s, &slivers);
           j["cut"]["second_pass"] = {{"split_edges", s.split_edges},
+                                     {"jump_cuts", s.jump_cuts},
                                      {"snapped_vertices", s.snapped_vertices},
                                      {"inserted_junctions", s.inserted_junctions},
                                      {"slivers", {{"under_degrees", so.min_angle_degrees},
@@ -1632,6 +1637,7 @@ ConvertResult convert(const Mesh& source, const ConvertOptions& options) {
                        {"texture_clamps", options.texture_clamps},
                        {"uv_compare", options.compare_uv_modes},
                        {"snap_ratio", options.snap_ratio},
+                       {"uv_jump_texels", options.uv_jump_texels},
                        {"uv_tolerance", options.uv_tolerance}};
   report["parts"] = nlohmann::json::array();
   for (Part* p : kept) {

@@ -59,6 +59,9 @@ struct ConvertOptions {
   /// the surface is remeshed finer (0: never).
   double uv_tolerance = 1.0;
   double snap_ratio = 0.2;           ///< cut: snap instead of split closer than this fraction of an edge
+  /// cut: a jump of the closest-point map inside one chart larger than this (texels) is cut like
+  /// a seam (0: never).
+  double uv_jump_texels = 2.0;
   bool tetrahedralize = false;       ///< also build the volume mesh (--tet), one region per part
   tet::TetOptions tet;
   ProgressFn progress;

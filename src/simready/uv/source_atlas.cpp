@@ -497,6 +497,8 @@ Vec2 SourceAtlas::uv_at(const Host& h) const {
   return h.barycentric[0] * u[0] + h.barycentric[1] * u[1] + h.barycentric[2] * u[2];
 }
 
+Host SourceAtlas::closest_on(Index t, const Vec3& x) const { return closest_of(x, {t}, kNone); }
+
 Vec2 SourceAtlas::uv_extended(Index f, const Vec3& x) const {
   const Triangle& t = triangles_[f];
   const Vec3 a = points_[t[0]], e1 = points_[t[1]] - a, e2 = points_[t[2]] - a;

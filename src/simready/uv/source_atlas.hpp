@@ -61,6 +61,8 @@ class SourceAtlas {
   /// UV at a host point, by linear interpolation in its triangle.
   /// \pre has_uv(host.triangle)
   Vec2 uv_at(const Host& host) const;
+  /// The point of triangle t closest to \p x (clamped to the triangle, unlike uv_extended).
+  Host closest_on(Index t, const Vec3& x) const;
   /// UV of triangle t's affine map extended to \p x (x projected onto t's plane): the "same host
   /// primitive" rule, which interpolates a whole target triangle from one source triangle.
   Vec2 uv_extended(Index t, const Vec3& x) const;

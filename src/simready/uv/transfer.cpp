@@ -88,6 +88,27 @@ void corner_uvs_from_charts(const SourceAtlas& atlas, UVSurface& s, const Transf
     }
     for (int k = 0; k < 3; ++k) s.uvs[t][k] = slot_uv[slot_of[t][k]];
     const Triangle& tri = s.triangles[t];
+    if (options.jump > 0) {
+      // A corner on a jump of the map (see TransferOptions::jump) may have been projected onto
+      // the other side: the host of a point just inside the triangle from the corner tells the
+      // triangle's own side, and the corner's closest point on it the UV on that side (the map
+      // does not extend past a rim: there the closest point stays on it). The corner's own UV is
+      // another side's when it is more than the jump tolerance from that UV and from the host's
+      // affine map extended to the corner (which is what the UV is across a crease of the
+      // source, where the corner's closest point lies on a neighbouring triangle).
+      const Vec3 g = centroid(s.points, tri), n = face_normal(s.points, tri);
+      for (int k = 0; k < 3; ++k) {
+        const Vec3& x = s.points[tri[k]];
+        const Host inside = atlas.locate(x + 0.05 * (g - x), n, s.chart[t]);
+        if (!inside.found() || atlas.chart(inside.triangle) != s.chart[t]) continue;
+        const Host on_side = atlas.closest_on(inside.triangle, x);
+        const Vec2 uv_side = atlas.uv_at(on_side);
+        const double apart = (uv_side - s.uvs[t][k]).norm();
+        if (apart <= options.jump) continue;
+        if ((atlas.uv_extended(inside.triangle, x) - s.uvs[t][k]).norm() <= options.jump) continue;
+        s.uvs[t][k] = uv_side;
+      }
+    }
     // The slit rule needs the chart's own host; the flip check only a host of the chart, and the
     // closest one mostly is (a search restricted to a chart is slow where charts are tiny).
     const Host hc = options.slit_jump > 0 ? atlas.locate(centroid(s.points, tri), face_normal(s.points, tri), s.chart[t])
@@ -422,16 +443,62 @@ UVSurface cut_along_seams(const SourceAtlas& atlas, const std::vector<Vec3>& poi
     enum Kind : std::uint8_t { keep, split, snap_a, snap_b } kind = keep;
     Vec3 at = Vec3::Zero();
     Labels labels;
+    bool jump = false;  // the point is on a jump of the closest-point map inside one chart
+  };
+  // Vertices on a jump: their own projection may land on either side, so jump tests at an edge's
+  // end start a little inside the edge there.
+  std::vector<char> on_jump(P.size(), 0);
+  const double jump = options.jump;
+  // Whether the UV map along the edge a -> b (both ends in chart c) jumps, and where: the hosts
+  // near the ends each predict the other's UV by their affine map; when both predictions miss by
+  // more than the jump tolerance, a bisection finds the parameter where the host changes side
+  // (the side whose bracket end's map predicts the UV there better). \return the parameter, or
+  // a negative value when the map is continuous.
+  auto find_jump = [&](Index a, Index b, Index c, const Vec3& n) -> double {
+    constexpr double kInset = 0.05;
+    const Vec3 &pa = P[a], &pb = P[b];
+    double lo = on_jump[a] ? kInset : 0.0, hi = on_jump[b] ? 1.0 - kInset : 1.0;
+    auto at = [&](double t) { return Vec3(pa + t * (pb - pa)); };
+    Host h_lo = atlas.locate(at(lo), n, c), h_hi = atlas.locate(at(hi), n, c);
+    if (!h_lo.found() || !h_hi.found() || atlas.chart(h_lo.triangle) != c || atlas.chart(h_hi.triangle) != c) return -1;
+    if (h_lo.triangle == h_hi.triangle) return -1;
+    const Vec2 uv_lo = atlas.uv_at(h_lo), uv_hi = atlas.uv_at(h_hi);
+    if ((atlas.uv_extended(h_lo.triangle, h_hi.point) - uv_hi).norm() <= jump ||
+        (atlas.uv_extended(h_hi.triangle, h_lo.point) - uv_lo).norm() <= jump)
+      return -1;
+    const double len = (pb - pa).norm();
+    const int steps = std::min(40, std::max(8, static_cast<int>(std::ceil(std::log2(std::max(2.0, len / (1e-4 * min_len + 1e-300)))))));
+    for (int it = 0; it < steps; ++it) {
+      const double t = 0.5 * (lo + hi);
+      const Host h = atlas.locate(at(t), n, c);
+      if (!h.found()) return -1;
+      const Vec2 uv = atlas.uv_at(h);
+      if ((atlas.uv_extended(h_lo.triangle, h.point) - uv).norm() <= (atlas.uv_extended(h_hi.triangle, h.point) - uv).norm()) {
+        lo = t;
+        h_lo = h;
+      } else {
+        hi = t;
+        h_hi = h;
+      }
+    }
+    // A jump, not a steep but continuous stretch: the two sides still disagree at the end.
+    if ((atlas.uv_extended(h_lo.triangle, h_hi.point) - atlas.uv_at(h_hi)).norm() <= 0.5 * jump) return -1;
+    return 0.5 * (lo + hi);
   };
   for (int round = 0; round < options.max_rounds; ++round) {
     std::vector<Edge> edges;
     edges.reserve(3 * T.size());
-    for (Index f = 0; f < T.size(); ++f)
-      for (int k = 0; k < 3; ++k) {
-        const Index a = T[f][k], b = T[f][(k + 1) % 3];
-        if (a < b) edges.push_back({a, b, f});
-      }
-    std::sort(edges.begin(), edges.end(), [](const Edge& x, const Edge& y) { return x.a != y.a ? x.a < y.a : x.b < y.b; });
+    // Every edge once, with the triangle in which it runs from a to b when there is one (an open
+    // target's boundary edges run one way only).
+    for (int forward = 1; forward >= 0; --forward)
+      for (Index f = 0; f < T.size(); ++f)
+        for (int k = 0; k < 3; ++k) {
+          const Index a = T[f][k], b = T[f][(k + 1) % 3];
+          if (forward ? a < b : a > b) edges.push_back({std::min(a, b), std::max(a, b), f});
+        }
+    std::stable_sort(edges.begin(), edges.end(), [](const Edge& x, const Edge& y) { return x.a != y.a ? x.a < y.a : x.b < y.b; });
+    edges.erase(std::unique(edges.begin(), edges.end(), [](const Edge& x, const Edge& y) { return x.a == y.a && x.b == y.b; }),
+                edges.end());
     std::vector<Decision> decision(edges.size());
     parallel_for(edges.size(), [&](std::size_t i) {
       const Edge& e = edges[i];
@@ -450,6 +517,22 @@ UVSurface cut_along_seams(const SourceAtlas& atlas, const std::vector<Vec3>& poi
           d.kind = Decision::split;
           d.at = mid;
           d.labels = {c};
+          return;
+        }
+        // Inside one chart the closest-point map may still jump: between the two sides of a thin
+        // sheet, or of a gap that stage 1 closed (toes, lips). The jump is cut like a seam.
+        if (jump <= 0 || la.size() != 1 || lb.size() != 1 || (on_jump[e.a] && on_jump[e.b])) return;
+        const double t = find_jump(e.a, e.b, la.front(), n);
+        if (t < 0) return;
+        d.at = pa + t * (pb - pa);
+        d.labels = la;
+        d.jump = true;
+        if (t < options.snap_ratio) {
+          if (!on_jump[e.a]) d.kind = Decision::snap_a;
+        } else if (t > 1 - options.snap_ratio) {
+          if (!on_jump[e.b]) d.kind = Decision::snap_b;
+        } else {
+          d.kind = Decision::split;
         }
         return;
       }
@@ -497,7 +580,10 @@ UVSurface cut_along_seams(const SourceAtlas& atlas, const std::vector<Vec3>& poi
         d.kind = Decision::keep;
         continue;
       }
-      if (label[v].size() > 1) {  // joins the chart across, in place
+      if (d.jump) {
+        P[v] = d.at;
+        on_jump[v] = 1;
+      } else if (label[v].size() > 1) {  // joins the chart across, in place
         Labels joined;
         std::set_union(label[v].begin(), label[v].end(), d.labels.begin(), d.labels.end(), std::back_inserter(joined));
         label[v] = std::move(joined);
@@ -507,6 +593,7 @@ UVSurface cut_along_seams(const SourceAtlas& atlas, const std::vector<Vec3>& poi
       }
       moved[v] = 1;
       ++s.snapped_vertices;
+      s.jump_cuts += d.jump ? 1 : 0;
       ++changes;
       d.kind = Decision::keep;
     }
@@ -524,7 +611,9 @@ UVSurface cut_along_seams(const SourceAtlas& atlas, const std::vector<Vec3>& poi
       split_point[i] = static_cast<Index>(P.size());
       P.push_back(d.at);
       label.push_back(d.labels);
+      on_jump.push_back(d.jump ? 1 : 0);
       ++s.split_edges;
+      s.jump_cuts += d.jump ? 1 : 0;
       ++changes;
     }
     std::vector<Triangle> next;
@@ -534,6 +623,7 @@ UVSurface cut_along_seams(const SourceAtlas& atlas, const std::vector<Vec3>& poi
       const Index m = static_cast<Index>(P.size());
       P.push_back(x);
       label.push_back(std::move(labels));
+      on_jump.push_back(0);
       next.push_back({t[0], t[1], m});
       next.push_back({t[1], t[2], m});
       next.push_back({t[2], t[0], m});
@@ -652,6 +742,23 @@ UVSurface cut_along_seams(const SourceAtlas& atlas, const std::vector<Vec3>& poi
         (i + 2 >= half.size() || half[i + 2].first != half[i].first))
       s.seam_edges.push_back(half[i].first);
   corner_uvs_from_charts(atlas, s, options);
+  if (jump > 0) {
+    // The jumps are seams too: edges inside one chart whose two triangles give a shared corner
+    // different UVs (each side's own, by the corner rule), so the remesh keeps them.
+    auto uv_of = [&](Index t, Index v) {
+      for (int k = 0; k < 3; ++k)
+        if (s.triangles[t][k] == v) return s.uvs[t][k];
+      return s.uvs[t][0];
+    };
+    for (std::size_t i = 0; i + 1 < half.size(); ++i) {
+      if (half[i].first != half[i + 1].first || (i + 2 < half.size() && half[i + 2].first == half[i].first)) continue;
+      const Index f = half[i].second, g = half[i + 1].second;
+      if (s.chart[f] == kNone || s.chart[f] != s.chart[g]) continue;
+      const auto [a, b] = half[i].first;
+      if ((uv_of(f, a) - uv_of(g, a)).norm() > 0.5 * jump || (uv_of(f, b) - uv_of(g, b)).norm() > 0.5 * jump)
+        s.seam_edges.push_back(half[i].first);
+    }
+  }
   flag_created(atlas, s, options);
   return s;
 }

@@ -16,6 +16,12 @@
 // rule: when the corners of a triangle disagree with the affine UV map of the host of its
 // centroid by more than a jump tolerance, all three corners are taken from that one host.
 //
+// Within one chart the closest-point map can also jump without a seam: where the target runs
+// over a gap of the source narrower than stage 1's voxels (between toes, between the lips, a
+// groove), or around the rim of a sheet thinner than a voxel, its points land on one side or
+// the other of the gap. The cut splits target edges there too (TransferOptions::jump), and each
+// corner takes the UV of its own triangle's side, so those edges become seams of the output.
+//
 // The terms (intermediate mesh, host primitive, island labelling, cutting along seam curves with
 // vertex snapping) are those of the UV-preserving remeshing method this project implements; see
 // README.md, "How convert works".
@@ -55,6 +61,11 @@ struct TransferOptions {
   /// when no corner moves by more than this (UV units; beyond, the triangle straddles a seam and
   /// the map would smear it). 0 turns the rule off.
   double flip_repair = 0;
+  /// cut: UV jump (in UV units) along an edge inside one chart above which the closest-point map
+  /// counts as discontinuous there (the two sides of a thin sheet, or of a gap stage 1 closed):
+  /// the edge is cut at the jump like at a seam, and the same host primitive rule (at this
+  /// tolerance, or slit_jump when smaller) gives each side its own UVs. 0 turns it off.
+  double jump = 0;
   /// cut: refinement rounds (each splits every edge that still crosses a seam).
   int max_rounds = 24;
 };
@@ -73,6 +84,7 @@ struct UVSurface {
   std::size_t split_edges = 0;        ///< cut: edges split where they cross a seam
   std::size_t inserted_junctions = 0; ///< cut: triangles split at their centroid (seam junctions)
   std::size_t same_host_triangles = 0;  ///< interpolated from one host by the slit rule
+  std::size_t jump_cuts = 0;  ///< cut: splits and snaps where the map jumps inside one chart
   bool has_uv(std::size_t t) const { return !std::isnan(uvs[t][0].x()); }
 };
 
