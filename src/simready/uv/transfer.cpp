@@ -715,8 +715,7 @@ UVSurface cut_along_seams(const SourceAtlas& atlas, const std::vector<Vec3>& poi
   }
 
   remove_needles(P, T, label, 5.0, min_len);
-  // Every triangle takes a chart its corners share (the centroid's when it is one of them, or
-  // when two corners lie on its border).
+  // Every triangle takes a chart its corners share (the centroid's when it is one of them).
   s.points = std::move(P);
   s.triangles = std::move(T);
   const std::size_t nt = s.triangles.size();
@@ -727,12 +726,7 @@ UVSurface cut_along_seams(const SourceAtlas& atlas, const std::vector<Vec3>& poi
     const Triangle& tri = s.triangles[t];
     const Labels c = common(common(label[tri[0]], label[tri[1]]), label[tri[2]]);
     const Index at_centroid = chart_at(centroid(s.points, tri), face_normal(s.points, tri));
-    // Two corners on the centroid chart's border and the third labelled across it: the labels
-    // come from vertex normals, which where the surface folds (closed lips) face another way
-    // than the triangle; its centroid, judged by its own normal, tells its side.
-    int carrying = 0;
-    for (Index v : tri) carrying += std::binary_search(label[v].begin(), label[v].end(), at_centroid) ? 1 : 0;
-    s.chart[t] = c.empty() || carrying >= 2 || std::binary_search(c.begin(), c.end(), at_centroid) ? at_centroid : c.front();
+    s.chart[t] = c.empty() || std::binary_search(c.begin(), c.end(), at_centroid) ? at_centroid : c.front();
   });
   // Seam edges: between triangles of different charts.
   std::vector<std::pair<std::pair<Index, Index>, Index>> half;
