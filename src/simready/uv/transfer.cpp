@@ -88,6 +88,7 @@ void corner_uvs_from_charts(const SourceAtlas& atlas, UVSurface& s, const Transf
     }
     for (int k = 0; k < 3; ++k) s.uvs[t][k] = slot_uv[slot_of[t][k]];
     const Triangle& tri = s.triangles[t];
+    const Vec3 g = centroid(s.points, tri), n = face_normal(s.points, tri);
     if (options.jump > 0) {
       // A corner on a jump of the map (see TransferOptions::jump) may have been projected onto
       // the other side: the host of a point just inside the triangle from the corner tells the
@@ -96,7 +97,6 @@ void corner_uvs_from_charts(const SourceAtlas& atlas, UVSurface& s, const Transf
       // another side's when it is more than the jump tolerance from that UV and from the host's
       // affine map extended to the corner (which is what the UV is across a crease of the
       // source, where the corner's closest point lies on a neighbouring triangle).
-      const Vec3 g = centroid(s.points, tri), n = face_normal(s.points, tri);
       for (int k = 0; k < 3; ++k) {
         const Vec3& x = s.points[tri[k]];
         const Host inside = atlas.locate(x + 0.05 * (g - x), n, s.chart[t]);
@@ -111,8 +111,7 @@ void corner_uvs_from_charts(const SourceAtlas& atlas, UVSurface& s, const Transf
     }
     // The slit rule needs the chart's own host; the flip check only a host of the chart, and the
     // closest one mostly is (a search restricted to a chart is slow where charts are tiny).
-    const Host hc = options.slit_jump > 0 ? atlas.locate(centroid(s.points, tri), face_normal(s.points, tri), s.chart[t])
-                                          : atlas.locate(centroid(s.points, tri), face_normal(s.points, tri));
+    const Host hc = options.slit_jump > 0 ? atlas.locate(g, n, s.chart[t]) : atlas.locate(g, n);
     if (!atlas.has_uv(hc.triangle) || atlas.chart(hc.triangle) != s.chart[t]) return;
     // A triangle whose UVs turn the other way from its host's (a sliver beside a seam whose
     // corners were projected apart), unless the host is itself a fold of the source's map.
@@ -134,7 +133,6 @@ void corner_uvs_from_charts(const SourceAtlas& atlas, UVSurface& s, const Transf
       // corners' own UVs do (beyond flip_repair): the centroid and the points halfway to the corners.
       repair = moved <= options.flip_repair;
       if (!repair) {
-        const Vec3 n = face_normal(s.points, tri);
         double own = 0, host = 0;
         for (int k = -1; k < 3; ++k) {
           const Vec3 w = k < 0 ? Vec3(1, 1, 1) / 3.0 : Vec3(Vec3(1, 1, 1) / 6.0 + 0.5 * Vec3::Unit(k));
@@ -179,6 +177,12 @@ double corner_angle(const Vec3& at, const Vec3& a, const Vec3& b) {
   const double nu = u.norm(), nv = v.norm();
   if (nu == 0 || nv == 0) return 0;
   return std::acos(std::clamp(u.dot(v) / (nu * nv), -1.0, 1.0));
+}
+
+/// Halvings of an edge of length \p len that bring a bisection down to 1e-4 of \p min_len (at
+/// least 8, at most 40).
+int bisection_steps(double len, double min_len) {
+  return std::min(40, std::max(8, static_cast<int>(std::ceil(std::log2(std::max(2.0, len / (1e-4 * min_len + 1e-300)))))));
 }
 
 double min_angle(const Vec3& a, const Vec3& b, const Vec3& c) {
@@ -467,8 +471,7 @@ UVSurface cut_along_seams(const SourceAtlas& atlas, const std::vector<Vec3>& poi
         (atlas.uv_extended(h_hi.triangle, h_lo.point) - uv_lo).norm() <= jump)
       return -1;
     const double len = (pb - pa).norm();
-    const int steps = std::min(40, std::max(8, static_cast<int>(std::ceil(std::log2(std::max(2.0, len / (1e-4 * min_len + 1e-300)))))));
-    for (int it = 0; it < steps; ++it) {
+    for (int it = 0, steps = bisection_steps(len, min_len); it < steps; ++it) {
       const double t = 0.5 * (lo + hi);
       const Host h = atlas.locate(at(t), n, c);
       if (!h.found()) return -1;
@@ -540,8 +543,7 @@ UVSurface cut_along_seams(const SourceAtlas& atlas, const std::vector<Vec3>& poi
       double lo = 0, hi = 1;
       Index c_lo = la.front(), c_hi = chart_at(pb, n);
       if (std::binary_search(la.begin(), la.end(), c_hi)) return;  // b itself reads as a's chart: ambiguous, leave it
-      const int steps = std::max(8, static_cast<int>(std::ceil(std::log2(std::max(2.0, len / (1e-4 * min_len + 1e-300))))));
-      for (int it = 0; it < std::min(steps, 40); ++it) {
+      for (int it = 0, steps = bisection_steps(len, min_len); it < steps; ++it) {
         const double t = 0.5 * (lo + hi);
         const Index c = chart_at(pa + t * (pb - pa), n);
         if (std::binary_search(la.begin(), la.end(), c)) {
