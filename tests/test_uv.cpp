@@ -2,6 +2,7 @@
 #include "simready/error.hpp"
 #include "simready/io/read_mesh.hpp"
 #include "simready/io/textures.hpp"
+#include "simready/mesh/triangle_bvh.hpp"
 #include "simready/mesh/triangulate.hpp"
 #include "simready/metrics/uv_fidelity.hpp"
 #include "simready/pipeline/convert.hpp"
@@ -14,6 +15,7 @@
 
 #include <cmath>
 #include <fstream>
+#include <limits>
 
 namespace fs = std::filesystem;
 using namespace simready;
@@ -174,6 +176,61 @@ TEST(SourceAtlas, CutSplitsEveryTriangleThatStraddlesACubeEdge) {
   }
 }
 
+TEST(SourceAtlas, CutKeepsThePointsItMayNotMove) {
+  // The octahedron around the six-chart cube, cut with every point frozen: the octahedron's own
+  // points stay where they are and every new point lies on one of its triangles, so the cut
+  // surface is the octahedron subdivided in its own planes. A seam that passes near a frozen
+  // point runs through the point instead, so a corner lies off its triangle's chart by at most
+  // the snap ratio of an edge. The cut without frozen points, on the same target, moves points.
+  const Mesh cube = cube_with_six_charts();
+  const uv::SourceAtlas atlas(cube, {});
+  std::vector<Vec3> points;
+  for (const Vec3& d : {Vec3(1, 0, 0), Vec3(-1, 0, 0), Vec3(0, 1, 0), Vec3(0, -1, 0), Vec3(0, 0, 1), Vec3(0, 0, -1)})
+    points.push_back(Vec3(0.5, 0.5, 0.5) + 0.8 * d);
+  points[0] = Vec3(1.3, 1.22, 0.55);  // near the plane x = y: crossings of the seam there come near it
+  const std::vector<Triangle> triangles = {{0, 2, 4}, {2, 1, 4}, {1, 3, 4}, {3, 0, 4},
+                                           {2, 0, 5}, {1, 2, 5}, {3, 1, 5}, {0, 3, 5}};
+  uv::TransferOptions o;
+  o.created_distance = 0.5;
+  o.min_edge_length = 1e-3;
+  o.snap_ratio = 0.3;
+  auto off_octahedron = [&](const Vec3& x) {
+    double nearest = std::numeric_limits<double>::infinity();
+    for (const Triangle& t : triangles)
+      nearest = std::min(nearest, (closest_point_on_triangle(x, points[t[0]], points[t[1]], points[t[2]]) - x).norm());
+    return nearest;
+  };
+  // Triangles whose centroid left the octahedron: bent by a point moved along an edge.
+  auto bent_triangles = [&](const uv::UVSurface& c) {
+    std::size_t bent = 0;
+    for (const Triangle& t : c.triangles) bent += off_octahedron((c.points[t[0]] + c.points[t[1]] + c.points[t[2]]) / 3) > 1e-12;
+    return bent;
+  };
+  const uv::UVSurface free = uv::cut_along_seams(atlas, points, triangles, o);
+  EXPECT_GT(free.snapped_vertices, 0u);
+  EXPECT_GT(bent_triangles(free), 0u);
+  o.keep_positions_at = [](const Vec3&) { return true; };
+  const uv::UVSurface cut = uv::cut_along_seams(atlas, points, triangles, o);
+  EXPECT_GT(cut.split_edges, 0u);
+  EXPECT_GT(cut.seam_edges.size(), 0u);
+  ASSERT_GE(cut.points.size(), points.size());
+  for (std::size_t i = 0; i < points.size(); ++i) EXPECT_EQ(cut.points[i], points[i]) << "point " << i;
+  for (const Vec3& x : cut.points) EXPECT_LT(off_octahedron(x), 1e-12);
+  EXPECT_EQ(bent_triangles(cut), 0u);
+  const double edge = (points[0] - points[2]).norm();
+  double off = 0;
+  for (std::size_t t = 0; t < cut.triangles.size(); ++t) {
+    ASSERT_TRUE(cut.has_uv(t));
+    for (int k = 0; k < 3; ++k) {
+      const Vec3& x = cut.points[cut.triangles[t][k]];
+      const uv::Host in_chart = atlas.locate(x, Vec3::Zero(), cut.chart[t]);
+      off = std::max(off, in_chart.distance - atlas.locate(x).distance);
+      EXPECT_NEAR((cut.uvs[t][k] - atlas.uv_at(in_chart)).norm(), 0.0, 1e-9);
+    }
+  }
+  EXPECT_LE(off, o.snap_ratio * edge);
+}
+
 TEST(SourceAtlas, CutFindsAChartInsideATriangleWhoseCornersShareAnother) {
   // A unit square in z = 0 as a 10 x 10 grid of quads, chart A, except the nine quads of
   // [0.6, 0.9] x [0.1, 0.4], their own island B elsewhere in the atlas. The target: two triangles
@@ -306,6 +363,56 @@ TEST(SourceAtlas, CutSeparatesTheSidesOfAGapInsideOneChart) {
     seam_length += (cut.points[a] - cut.points[b]).norm();
   }
   EXPECT_NEAR(seam_length, 0.8, 1e-3);
+}
+
+TEST(UVFidelity, OrientationIsJudgedAgainstTheSheetWhoseUVsTheFaceCarries) {
+  // Two overlapping unit squares facing +z, 0.5e-3 apart, each its own chart: the lower one's UVs
+  // keep its orientation, the upper one's are mirrored. A face just under the upper sheet (its
+  // closest host) carries the lower sheet's UVs, as where two sheets of a model overlap: it is
+  // not flipped. The same face with its UVs mirrored about their centroid is.
+  Mesh m;
+  m.part_names = {"sheets"};
+  for (int sheet = 0; sheet < 2; ++sheet)
+    for (int j = 0; j < 2; ++j)
+      for (int i = 0; i < 2; ++i) {
+        m.points.emplace_back(i, j, 0.5e-3 * sheet);
+        m.uvs.emplace_back(sheet == 0 ? 0.05 + 0.4 * i : 0.95 - 0.4 * i, 0.05 + 0.4 * j);
+      }
+  for (Index sheet = 0; sheet < 2; ++sheet) {
+    const Index q[4] = {4 * sheet, 4 * sheet + 1, 4 * sheet + 3, 4 * sheet + 2};
+    m.add_face(q, q, 4, 0, kNone);
+  }
+  const uv::SourceAtlas atlas(triangulate(m), {});
+  ASSERT_EQ(atlas.num_charts(), 2u);
+  const std::array<Vec3, 3> corners = {Vec3(0.2, 0.2, 0.4e-3), Vec3(0.7, 0.3, 0.4e-3), Vec3(0.4, 0.8, 0.4e-3)};
+  ASSERT_GT(atlas.locate(corners[0], Vec3(0, 0, 1)).point.z(), 0.25e-3);  // the upper sheet is the closer
+  uv::UVSurface target;
+  auto add = [&](bool mirrored) {
+    const Index first = static_cast<Index>(target.points.size());
+    std::array<Vec2, 3> uv;
+    for (int k = 0; k < 3; ++k) {
+      target.points.push_back(corners[k]);
+      uv[k] = Vec2(0.05 + 0.4 * corners[k].x(), 0.05 + 0.4 * corners[k].y());  // the lower sheet's
+    }
+    if (mirrored) {
+      const double centre = (uv[0].x() + uv[1].x() + uv[2].x()) / 3.0;
+      for (Vec2& x : uv) x.x() = 2 * centre - x.x();
+    }
+    target.triangles.push_back({first, first + 1, first + 2});
+    target.uvs.push_back(uv);
+    target.chart.push_back(0);
+    target.created.push_back(0);
+  };
+  add(false);
+  add(true);
+  metrics::UVFidelityOptions fo;
+  fo.texture_width = fo.texture_height = 1024;
+  fo.match_tolerance = 1e-3;
+  const metrics::UVFidelity f = metrics::measure_uv_fidelity(atlas, target, fo);
+  EXPECT_LT(f.faces[0].max_error, 0.01);
+  EXPECT_FALSE(f.faces[0].flipped);
+  EXPECT_TRUE(f.faces[1].flipped);
+  EXPECT_EQ(f.transferred.flipped_faces, 1u);
 }
 
 TEST(UVFidelity, DensityIsJudgedAgainstTheHostsUnderTheFaceAndNotBelowTheTexel) {
@@ -556,10 +663,30 @@ TEST(UVTransfer, MakehumanWithHelpersComesOutDisjointWithItsSkinMapped) {
     EXPECT_GT(t["density_ratio"]["inside_percent"].get<double>(), 99.0);
   }
   EXPECT_TRUE(found_body);
-  // All parts: 5.52% broken, most of it on the hair and skirt (thin sheets, where the cut falls
-  // back to island labelling) and on the tights (a sub-voxel layer once the body is taken out).
-  // The acceptance's 0% is not met; this bounds the current state.
-  EXPECT_LT(transferred(r)["broken_faces_percent"].get<double>(), 6.0);
+  // The hair's cut meets itself (thin cards, whose walls the snaps push through each other): it
+  // is cut again with the points there kept in place, which leaves fewer broken faces than
+  // island labelling would (measured: 2244 against 3189). Where island labelling is the better
+  // one (the skirt, the tights), it is kept instead.
+  std::size_t kept_in_place = 0;
+  for (const auto& p : r["parts"]) {
+    if (!p["uv"].contains("cut") || !p["uv"]["cut"].contains("kept_in_place")) continue;
+    const auto& k = p["uv"]["cut"]["kept_in_place"];
+    const std::size_t broken = p["uv"]["fidelity"]["transferred"]["broken_faces"].get<std::size_t>();
+    const bool island = p["uv"].value("fallback", "") == "island";
+    EXPECT_EQ(broken, island ? k["island_broken_faces"].get<std::size_t>() : k["broken_faces"].get<std::size_t>()) << p["name"];
+    EXPECT_LE(broken, k["broken_faces"].get<std::size_t>()) << p["name"];
+    EXPECT_LE(broken, k["island_broken_faces"].get<std::size_t>()) << p["name"];
+    if (!island) ++kept_in_place;
+    if (p["name"] == "helper-hair") {
+      EXPECT_FALSE(island);
+      EXPECT_LT(broken, k["island_broken_faces"].get<std::size_t>());
+    }
+  }
+  EXPECT_GE(kept_in_place, 2u);  // the hair and the genital helper
+  // All parts: 3.47% broken (4.98% with island labelling wherever the cut met itself), most of
+  // it on the hair and the skirt (thin sheets) and on the tights (a sub-voxel layer once the
+  // body is taken out). The acceptance's 0% is not met; this bounds the current state.
+  EXPECT_LT(transferred(r)["broken_faces_percent"].get<double>(), 4.0);
 }
 
 TEST(UVTransfer, TongueSlitsAreSeparatedIntoSheets) {

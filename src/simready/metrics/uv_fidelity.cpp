@@ -120,6 +120,7 @@ UVFidelity measure_uv_fidelity(const uv::SourceAtlas& atlas, const uv::UVSurface
       }
       double host_density_sum = 0;  // |UV area| / area of the host under each sample
       int host_density_count = 0;
+      Index centroid_match = kNone;  // the source face whose UVs the centroid's sample matched
       for (const Vec3& w : bary) {
         const Vec3 p = w[0] * a + w[1] * b + w[2] * c;
         const Vec2 uv_out = w[0] * u[0] + w[1] * u[1] + w[2] * u[2];
@@ -138,6 +139,7 @@ UVFidelity measure_uv_fidelity(const uv::SourceAtlas& atlas, const uv::UVSurface
         // Source faces facing the other way (the far side of a thin sheet) match only when no
         // face that faces the same way does: a sliver's normal says little.
         double best = std::numeric_limits<double>::infinity(), best_any = best;
+        Index best_face = kNone, best_any_face = kNone;
         for (Index g : near) {
           if (!atlas.has_uv(g)) continue;
           const Triangle& gt = atlas.triangles()[g];
@@ -145,10 +147,11 @@ UVFidelity measure_uv_fidelity(const uv::SourceAtlas& atlas, const uv::UVSurface
           on.triangle = g;
           closest_point_on_triangle(p, atlas.points()[gt[0]], atlas.points()[gt[1]], atlas.points()[gt[2]], &on.barycentric);
           const double e = texel_error(uv_out, atlas.uv_at(on), scale, o.texture_repeats);
-          best_any = std::min(best_any, e);
-          if (atlas.normal(g).dot(n) >= -0.5) best = std::min(best, e);
+          if (e < best_any) best_any = e, best_any_face = g;
+          if (atlas.normal(g).dot(n) >= -0.5 && e < best) best = e, best_face = g;
         }
-        if (!std::isfinite(best)) best = best_any;
+        if (!std::isfinite(best)) best = best_any, best_face = best_any_face;
+        if (&w == &bary[0]) centroid_match = best_face;
         if (!std::isfinite(best) && atlas.has_uv(h.triangle)) best = texel_error(uv_out, atlas.uv_at(h), scale, o.texture_repeats);
         if (!std::isfinite(best)) {
           ++r.samples_without_source_uv;
@@ -160,13 +163,15 @@ UVFidelity measure_uv_fidelity(const uv::SourceAtlas& atlas, const uv::UVSurface
       // Density against the hosts under the samples: a face covering several source triangles
       // whose UV densities differ (a compressed sliver of the source beside a normal one) should
       // carry their mean, which the one host under its centroid does not tell. Orientation
-      // against the host of the centroid.
+      // against the source face whose UVs the centroid matched (where two sheets of the source
+      // overlap, the one the face took its UVs from), else the host of the centroid.
       const uv::Host hc = atlas.locate((a + b + c) / 3.0, n);
       if (!atlas.has_uv(hc.triangle)) {
         r.over_no_uv_source = true;
         continue;
       }
-      const double host_uv = atlas.uv_area2(hc.triangle), out_uv = signed_area2(u[0], u[1], u[2]), out_area = 2 * area[t];
+      const Index oriented_by = centroid_match != kNone ? centroid_match : hc.triangle;
+      const double host_uv = atlas.uv_area2(oriented_by), out_uv = signed_area2(u[0], u[1], u[2]), out_area = 2 * area[t];
       const double host_density = host_density_count ? host_density_sum / host_density_count : 0.0;
       const double tiny = 1e-12;
       if (out_area > 0 && host_density > tiny && std::abs(host_uv) > 0 && std::abs(out_uv) > tiny * out_area) {
@@ -177,7 +182,7 @@ UVFidelity measure_uv_fidelity(const uv::SourceAtlas& atlas, const uv::UVSurface
                                host_density * out_area * texels2 < o.density_min_texels2;
         r.density = sub_texel ? 2 : (ratio < 1 / o.density_limit || ratio > o.density_limit) ? 1 : 0;
         const bool differs = (out_uv > 0) != (host_uv > 0);
-        r.over_fold = differs && atlas.folded(hc.triangle);
+        r.over_fold = differs && atlas.folded(oriented_by);
         r.flipped = differs && !r.over_fold;
       }
     }

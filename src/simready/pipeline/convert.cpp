@@ -1040,6 +1040,70 @@ void transfer_part_uvs(Part& part, uv::TransferMode mode, const Mesh& tri, const
         done = verify_part(part, options.run_tetgen, tetgen_seconds);
       }
       if (!done) {
+        // On a thin shell the snaps and the needle collapses can push one wall through the
+        // other: cut again with the points kept where stage 1 put them around the triangles that
+        // met (up to three rounds, each freezing around the pairs of the one before).
+        const std::string failure = part.failures.front();
+        sdf::TriangleSoup met;
+        std::size_t rounds = 0, pairs_before = 0;
+        for (; rounds < 3 && !done; ++rounds) {
+          const auto pairs = intersecting_triangle_pairs(part.result.points, part.result.triangles);
+          if (pairs.empty()) break;
+          if (rounds == 0) pairs_before = pairs.size();
+          for (const auto& [a, b] : pairs)
+            for (Index t : {a, b}) {
+              const Index base = static_cast<Index>(met.points.size());
+              for (Index q : part.result.triangles[t]) met.points.push_back(part.result.points[q]);
+              met.triangles.push_back({base, base + 1, base + 2});
+            }
+          const auto tree = std::make_shared<TriangleBVH>(met.points, met.triangles);
+          const double reach = 3.0 * voxel;
+          uv::TransferOptions frozen = to;
+          frozen.keep_positions_at = [tree, reach](const Vec3& x) { return tree->closest_point(x, reach).triangle != kNone; };
+          s = uv::cut_along_seams(atlas, before.points, before.triangles, frozen);
+          part.result = {s.points, s.triangles};
+          done = verify_part(part, options.run_tetgen, tetgen_seconds);
+        }
+        if (done) {
+          // Its slivers along the seams may serve worse than island labelling does on the stage 1
+          // surface: the one with fewer broken faces (then fewer flipped ones) is kept.
+          metrics::UVFidelity in_place = metrics::measure_uv_fidelity(atlas, s, fo);
+          uv::UVSurface island = uv::transfer_island(atlas, before.points, before.triangles, to);
+          metrics::UVFidelity by_island = metrics::measure_uv_fidelity(atlas, island, fo);
+          const auto& a = in_place.transferred;
+          const auto& b = by_island.transferred;
+          const bool island_better = b.broken_faces < a.broken_faces ||
+                                     (b.broken_faces == a.broken_faces && b.flipped_faces < a.flipped_faces);
+          j["cut"]["kept_in_place"] = {{"rounds", rounds},
+                                       {"intersecting_pairs", pairs_before},
+                                       {"frozen_triangles", met.triangles.size()},
+                                       {"split_edges", s.split_edges},
+                                       {"snapped_vertices", s.snapped_vertices},
+                                       {"seam_edges", s.seam_edges.size()},
+                                       {"triangles", s.triangles.size()},
+                                       {"broken_faces", a.broken_faces},
+                                       {"flipped_faces", a.flipped_faces},
+                                       {"island_broken_faces", b.broken_faces},
+                                       {"island_flipped_faces", b.flipped_faces}};
+          if (island_better) {
+            part.warnings.push_back(fmt::format("UV cut: the cut surface was not simulation ready ({}); island labelling on "
+                                                "the stage 1 surface left fewer broken faces ({} against {}) than the cut "
+                                                "again without moving the points around those triangles",
+                                                failure, b.broken_faces, a.broken_faces));
+            j["fallback"] = "island";
+            s = std::move(island);
+            measured = std::move(by_island);
+            part.result = before;
+            verify_part(part, options.run_tetgen, tetgen_seconds);
+          } else {
+            part.warnings.push_back(fmt::format("UV cut: the cut surface was not simulation ready ({}); cut again without "
+                                                "moving the points around those triangles",
+                                                failure));
+            measured = std::move(in_place);
+          }
+        }
+      }
+      if (!done) {
         part.warnings.push_back("UV cut: the cut surface was not simulation ready (" + part.failures.front() +
                                 "); fell back to island labelling on the stage 1 surface");
         j["fallback"] = "island";

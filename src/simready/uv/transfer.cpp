@@ -12,6 +12,7 @@
 #include <cstdint>
 #include <limits>
 #include <memory>
+#include <unordered_map>
 
 namespace simready::uv {
 namespace {
@@ -194,9 +195,10 @@ double min_angle(const Vec3& a, const Vec3& b, const Vec3& c) {
 /// the kept point taking the charts of both. Then a needle's short edge is collapsed when the
 /// charts of the point it removes are among those of the point it keeps (so every seam keeps its
 /// course), and a cap's long edge is flipped when both new triangles keep a common chart. Nothing
-/// may fold, and a change must raise the smallest angle.
-void remove_needles(std::vector<Vec3>& P, std::vector<Triangle>& T, std::vector<Labels>& label, double below_degrees,
-                    double tiny) {
+/// may fold, and a change must raise the smallest angle. Nothing changes around a \p frozen
+/// point (its triangles keep their shape).
+void remove_needles(std::vector<Vec3>& P, std::vector<Triangle>& T, std::vector<Labels>& label,
+                    const std::vector<char>& frozen, double below_degrees, double tiny) {
   // A surface the half-edge structure cannot hold (a triangle naming a point twice, a
   // non-manifold edge) is left as it is: the verification that follows refuses it.
   std::unique_ptr<HalfedgeMesh> structure;
@@ -216,6 +218,7 @@ void remove_needles(std::vector<Vec3>& P, std::vector<Triangle>& T, std::vector<
   // Collapsing h (from -> to): every other triangle of `from` moves its corner to `to`.
   auto collapse_keeps_shape = [&](Index h, double floor) {
     const Index from = m.from_vertex(h), to = m.to_vertex(h);
+    if (frozen[from] || frozen[to]) return false;
     bool ok = true;
     m.for_each_outgoing(from, [&](Index g) {
       if (!ok || m.is_boundary_halfedge(g)) return;
@@ -285,7 +288,8 @@ void remove_needles(std::vector<Vec3>& P, std::vector<Triangle>& T, std::vector<
         // the apex, if it is on no seam, half way to the centre of its neighbours instead.
         const Index e = HalfedgeMesh::edge(hl);
         const Index a = m.from_vertex(hl), b = m.to_vertex(hl), c = m.to_vertex(m.next(hl));
-        if (!m.is_boundary_edge(e) && m.is_flip_ok(e)) {
+        if (!m.is_boundary_edge(e) && m.is_flip_ok(e) &&
+            !(frozen[a] || frozen[b] || frozen[c] || frozen[m.to_vertex(m.next(HalfedgeMesh::opposite(hl)))])) {
           const Index d = m.to_vertex(m.next(HalfedgeMesh::opposite(hl)));
           const double before = std::min(worst, min_angle(m.point(b), m.point(a), m.point(d)));
           const double after = std::min(min_angle(m.point(a), m.point(d), m.point(c)), min_angle(m.point(d), m.point(b), m.point(c)));
@@ -308,7 +312,7 @@ void remove_needles(std::vector<Vec3>& P, std::vector<Triangle>& T, std::vector<
             }
           }
         }
-        if (label[c].size() != 1 || m.is_boundary_vertex(c)) continue;
+        if (label[c].size() != 1 || m.is_boundary_vertex(c) || frozen[c]) continue;
         Vec3 centre = Vec3::Zero();
         int ring = 0;
         m.for_each_outgoing(c, [&](Index g) {
@@ -437,6 +441,9 @@ UVSurface cut_along_seams(const SourceAtlas& atlas, const std::vector<Vec3>& poi
   }
   UVSurface s;
   const double min_len = options.min_edge_length;
+  // Whether a snap may move point v; one that may not takes the seam where it is (the seam, not
+  // the point, moves by up to the snap ratio).
+  auto may_move = [&](Index v) { return !options.keep_positions_at || !options.keep_positions_at(P[v]); };
 
   struct Edge {
     Index a, b;   // a < b
@@ -448,7 +455,38 @@ UVSurface cut_along_seams(const SourceAtlas& atlas, const std::vector<Vec3>& poi
     Vec3 at = Vec3::Zero();
     Labels labels;
     bool jump = false;  // the point is on a jump of the closest-point map inside one chart
+    bool in_place = false;  // a snap that leaves the point where it is and adds the chart across
   };
+  // Every point by a grid of min_len cells, so that no new point is put on top of an existing
+  // one: around points that may not move, the rounds can come back to a crossing they split
+  // already, and two points a rounding error apart make TetGen refuse the surface.
+  std::unordered_map<std::uint64_t, std::vector<Index>> grid;
+  auto cell_key = [&](std::int64_t i, std::int64_t j, std::int64_t k) {
+    return (static_cast<std::uint64_t>(i & 0x1FFFFF) << 42) | (static_cast<std::uint64_t>(j & 0x1FFFFF) << 21) |
+           static_cast<std::uint64_t>(k & 0x1FFFFF);
+  };
+  auto cell_of = [&](const Vec3& x) {
+    return std::array<std::int64_t, 3>{static_cast<std::int64_t>(std::floor(x.x() / min_len)),
+                                       static_cast<std::int64_t>(std::floor(x.y() / min_len)),
+                                       static_cast<std::int64_t>(std::floor(x.z() / min_len))};
+  };
+  auto register_point = [&](Index v) {
+    const auto c = cell_of(P[v]);
+    grid[cell_key(c[0], c[1], c[2])].push_back(v);
+  };
+  auto taken = [&](const Vec3& x) {
+    const auto c = cell_of(x);
+    for (int i = -1; i <= 1; ++i)
+      for (int j = -1; j <= 1; ++j)
+        for (int k = -1; k <= 1; ++k) {
+          const auto it = grid.find(cell_key(c[0] + i, c[1] + j, c[2] + k));
+          if (it == grid.end()) continue;
+          for (Index v : it->second)
+            if ((P[v] - x).norm() < 1e-3 * min_len) return true;
+        }
+    return false;
+  };
+  for (Index v = 0; v < P.size(); ++v) register_point(v);
   // Vertices on a jump: their own projection may land on either side, so jump tests at an edge's
   // end start a little inside the edge there.
   std::vector<char> on_jump(P.size(), 0);
@@ -532,8 +570,10 @@ UVSurface cut_along_seams(const SourceAtlas& atlas, const std::vector<Vec3>& poi
         d.jump = true;
         if (t < options.snap_ratio) {
           if (!on_jump[e.a]) d.kind = Decision::snap_a;
+          if (!may_move(e.a)) d.at = pa;
         } else if (t > 1 - options.snap_ratio) {
           if (!on_jump[e.b]) d.kind = Decision::snap_b;
+          if (!may_move(e.b)) d.at = pb;
         } else {
           d.kind = Decision::split;
         }
@@ -558,13 +598,15 @@ UVSurface cut_along_seams(const SourceAtlas& atlas, const std::vector<Vec3>& poi
       d.at = pa + t * (pb - pa);
       d.labels = make_labels(c_lo, c_hi);
       // Near an end: move it onto the seam, or, when it is on a seam already (a junction of
-      // this seam with that one is near), let it join the chart across without moving.
+      // this seam with that one is near) or may not move, let it join the chart across in place.
       if (t < options.snap_ratio) {
         d.kind = Decision::snap_a;
-        if (la.size() > 1) d.at = pa;
+        d.in_place = la.size() > 1 || !may_move(e.a);
+        if (d.in_place) d.at = pa;
       } else if (t > 1 - options.snap_ratio) {
         d.kind = Decision::snap_b;
-        if (lb.size() > 1) d.at = pb;
+        d.in_place = lb.size() > 1 || !may_move(e.b);
+        if (d.in_place) d.at = pb;
       } else {
         d.kind = Decision::split;
       }
@@ -584,13 +626,15 @@ UVSurface cut_along_seams(const SourceAtlas& atlas, const std::vector<Vec3>& poi
       }
       if (d.jump) {
         P[v] = d.at;
+        register_point(v);
         on_jump[v] = 1;
-      } else if (label[v].size() > 1) {  // joins the chart across, in place
+      } else if (d.in_place) {  // joins the chart across, keeping its own
         Labels joined;
         std::set_union(label[v].begin(), label[v].end(), d.labels.begin(), d.labels.end(), std::back_inserter(joined));
         label[v] = std::move(joined);
       } else {
         P[v] = d.at;
+        register_point(v);
         label[v] = d.labels;
       }
       moved[v] = 1;
@@ -609,9 +653,10 @@ UVSurface cut_along_seams(const SourceAtlas& atlas, const std::vector<Vec3>& poi
     std::vector<Index> split_point(edges.size(), kNone);
     for (std::size_t i = 0; i < edges.size(); ++i) {
       const Decision& d = decision[i];
-      if (d.kind != Decision::split || moved[edges[i].a] || moved[edges[i].b]) continue;
+      if (d.kind != Decision::split || moved[edges[i].a] || moved[edges[i].b] || taken(d.at)) continue;
       split_point[i] = static_cast<Index>(P.size());
       P.push_back(d.at);
+      register_point(split_point[i]);
       label.push_back(d.labels);
       on_jump.push_back(d.jump ? 1 : 0);
       ++s.split_edges;
@@ -622,14 +667,20 @@ UVSurface cut_along_seams(const SourceAtlas& atlas, const std::vector<Vec3>& poi
     next.reserve(T.size() + 2 * changes);
     // A new point inside triangle t, which becomes three triangles around it.
     auto insert_point = [&](const Triangle& t, const Vec3& x, Labels labels) {
+      if (taken(x)) {
+        next.push_back(t);
+        return false;
+      }
       const Index m = static_cast<Index>(P.size());
       P.push_back(x);
+      register_point(m);
       label.push_back(std::move(labels));
       on_jump.push_back(0);
       next.push_back({t[0], t[1], m});
       next.push_back({t[1], t[2], m});
       next.push_back({t[2], t[0], m});
       ++changes;
+      return true;
     };
     for (const Triangle& t : T) {
       std::array<Index, 3> mid;
@@ -656,8 +707,7 @@ UVSurface cut_along_seams(const SourceAtlas& atlas, const std::vector<Vec3>& poi
             if (!std::binary_search(c.begin(), c.end(), chart)) probe_chart = chart, probe = x;
           }
           if (probe_chart != kNone) {
-            insert_point(t, probe, {probe_chart});
-            ++s.split_edges;
+            if (insert_point(t, probe, {probe_chart})) ++s.split_edges;
             continue;
           }
         }
@@ -676,8 +726,7 @@ UVSurface cut_along_seams(const SourceAtlas& atlas, const std::vector<Vec3>& poi
               l = j->charts;
             }
           }
-          insert_point(t, x, std::move(l));
-          ++s.inserted_junctions;
+          if (insert_point(t, x, std::move(l))) ++s.inserted_junctions;
         } else {
           next.push_back(t);
         }
@@ -716,7 +765,12 @@ UVSurface cut_along_seams(const SourceAtlas& atlas, const std::vector<Vec3>& poi
     if (changes == 0) break;
   }
 
-  remove_needles(P, T, label, 5.0, min_len);
+  {
+    std::vector<char> frozen(P.size(), 0);
+    if (options.keep_positions_at)
+      parallel_for(P.size(), [&](std::size_t v) { frozen[v] = options.keep_positions_at(P[v]) ? 1 : 0; });
+    remove_needles(P, T, label, frozen, 5.0, min_len);
+  }
   // Every triangle takes a chart its corners share (the centroid's when it is one of them).
   s.points = std::move(P);
   s.triangles = std::move(T);

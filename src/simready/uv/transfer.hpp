@@ -31,6 +31,7 @@
 
 #include <array>
 #include <cmath>
+#include <functional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -68,6 +69,12 @@ struct TransferOptions {
   double jump = 0;
   /// cut: refinement rounds (each splits every edge that still crosses a seam).
   int max_rounds = 24;
+  /// cut: points that must not move. A seam crossing near such a point (within snap_ratio) runs
+  /// through the point where it is, instead of the point moving onto the crossing, and the cut's
+  /// needles around it stay. Where it holds everywhere, the cut surface is the input subdivided
+  /// in the planes of its own triangles, so it meets itself nowhere the input does not: for a
+  /// thin shell whose walls the snaps pushed through each other. Empty: every point may move.
+  std::function<bool(const Vec3&)> keep_positions_at;
 };
 
 /// A target surface with UVs.
