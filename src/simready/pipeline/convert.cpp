@@ -1039,11 +1039,12 @@ void transfer_part_uvs(Part& part, uv::TransferMode mode, const Mesh& tri, const
         part.result = {s.points, s.triangles};
         done = verify_part(part, options.run_tetgen, tetgen_seconds);
       }
+      std::string failure, in_place_failure;  // why the unremeshed cut, and the cut in place, did not verify
       if (!done) {
         // On a thin shell the snaps and the needle collapses can push one wall through the
         // other: cut again with the points kept where stage 1 put them around the triangles that
         // met (up to three rounds, each freezing around the pairs of the one before).
-        const std::string failure = part.failures.front();
+        failure = part.failures.front();
         sdf::TriangleSoup met;
         std::size_t rounds = 0, pairs_before = 0;
         for (; rounds < 3 && !done; ++rounds) {
@@ -1063,6 +1064,7 @@ void transfer_part_uvs(Part& part, uv::TransferMode mode, const Mesh& tri, const
           s = uv::cut_along_seams(atlas, before.points, before.triangles, frozen);
           part.result = {s.points, s.triangles};
           done = verify_part(part, options.run_tetgen, tetgen_seconds);
+          if (!done) in_place_failure = part.failures.front();
         }
         if (done) {
           // Its slivers along the seams may serve worse than island labelling does on the stage 1
@@ -1104,8 +1106,9 @@ void transfer_part_uvs(Part& part, uv::TransferMode mode, const Mesh& tri, const
         }
       }
       if (!done) {
-        part.warnings.push_back("UV cut: the cut surface was not simulation ready (" + part.failures.front() +
-                                "); fell back to island labelling on the stage 1 surface");
+        part.warnings.push_back("UV cut: the cut surface was not simulation ready (" + failure + ")" +
+                                (in_place_failure.empty() ? "" : ", nor was it cut in place (" + in_place_failure + ")") +
+                                "; fell back to island labelling on the stage 1 surface");
         j["fallback"] = "island";
         s = uv::transfer_island(atlas, before.points, before.triangles, to);
         part.result = before;
