@@ -534,18 +534,25 @@ std::array<double, 2> texture_size(const Part& part, const ConvertOptions& optio
   return {1024, 1024};
 }
 
+/// Appends to \p into the triangles of \p surface that intersect each other, each with its own
+/// corners. \return the number of intersecting pairs.
+std::size_t append_intersecting_triangles(const sdf::TriangleSoup& surface, sdf::TriangleSoup& into) {
+  const auto pairs = intersecting_triangle_pairs(surface.points, surface.triangles);
+  for (const auto& [a, b] : pairs)
+    for (Index t : {a, b}) {
+      const Index base = static_cast<Index>(into.points.size());
+      for (Index q : surface.triangles[t]) into.points.push_back(surface.points[q]);
+      into.triangles.push_back({base, base + 1, base + 2});
+    }
+  return pairs.size();
+}
+
 /// Remembers the triangles of \p part.result that intersect each other, so that the next remesh
 /// is finer around them (see remesh_setup). \return the number of pairs.
 std::size_t add_trouble(Part& part) {
-  const auto pairs = intersecting_triangle_pairs(part.result.points, part.result.triangles);
-  for (const auto& [a, b] : pairs)
-    for (Index t : {a, b}) {
-      const Index base = static_cast<Index>(part.trouble.points.size());
-      for (Index q : part.result.triangles[t]) part.trouble.points.push_back(part.result.points[q]);
-      part.trouble.triangles.push_back({base, base + 1, base + 2});
-    }
-  if (!pairs.empty()) part.trouble_tree = std::make_unique<TriangleBVH>(part.trouble.points, part.trouble.triangles);
-  return pairs.size();
+  const std::size_t pairs = append_intersecting_triangles(part.result, part.trouble);
+  if (pairs > 0) part.trouble_tree = std::make_unique<TriangleBVH>(part.trouble.points, part.trouble.triangles);
+  return pairs;
 }
 
 /// The UV cut's remesh: \p cut remeshed with its seams hard at the part's sizing (half the
@@ -1048,15 +1055,9 @@ void transfer_part_uvs(Part& part, uv::TransferMode mode, const Mesh& tri, const
         sdf::TriangleSoup met;
         std::size_t rounds = 0, pairs_before = 0;
         for (; rounds < 3 && !done; ++rounds) {
-          const auto pairs = intersecting_triangle_pairs(part.result.points, part.result.triangles);
-          if (pairs.empty()) break;
-          if (rounds == 0) pairs_before = pairs.size();
-          for (const auto& [a, b] : pairs)
-            for (Index t : {a, b}) {
-              const Index base = static_cast<Index>(met.points.size());
-              for (Index q : part.result.triangles[t]) met.points.push_back(part.result.points[q]);
-              met.triangles.push_back({base, base + 1, base + 2});
-            }
+          const std::size_t pairs = append_intersecting_triangles(part.result, met);
+          if (pairs == 0) break;
+          if (rounds == 0) pairs_before = pairs;
           const auto tree = std::make_shared<TriangleBVH>(met.points, met.triangles);
           const double reach = 3.0 * voxel;
           uv::TransferOptions frozen = to;
