@@ -187,11 +187,13 @@ int run_convert(ConvertArgs& args) {
                              v["simulation_ready"].get<bool>() ? "simulation ready" : "NOT READY");
     if (p.contains("uv") && p["uv"].contains("fidelity")) {
       const nlohmann::json& t = p["uv"]["fidelity"]["transferred"];
+      const std::size_t created = p["uv"]["fidelity"]["created_surface"]["faces"].get<std::size_t>();
       std::cout << fmt::format("  {:<28} UVs ({}): p99 {:.2f} texels, max {:.2f}, {:.2f}% broken faces, {:.2f}% with "
-                               "density in [0.5, 2], {} flipped\n",
+                               "density in [0.5, 2], {} flipped{}\n",
                                "", p["uv"]["mode"].get<std::string>(), t["texels"]["p99"].get<double>(),
                                t["texels"]["max"].get<double>(), t["broken_faces_percent"].get<double>(),
-                               t["density_ratio"]["inside_percent"].get<double>(), t["flipped_faces"].get<std::size_t>());
+                               t["density_ratio"]["inside_percent"].get<double>(), t["flipped_faces"].get<std::size_t>(),
+                               created ? fmt::format("; {} faces on surface stage 1 created, measured apart", created) : "");
       if (p["uv"].contains("comparison"))
         for (const auto& [mode, b] : p["uv"]["comparison"].items()) {
           const nlohmann::json& bt = b["fidelity"]["transferred"];

@@ -365,6 +365,84 @@ TEST(SourceAtlas, CutSeparatesTheSidesOfAGapInsideOneChart) {
   EXPECT_NEAR(seam_length, 0.8, 1e-3);
 }
 
+TEST(SourceAtlas, SurfaceOverAClosedGapOrFarFromTheSourceIsCreated) {
+  // Two parallel cylinders (radius 0.5, axes along y at x = +-0.51): a gap 0.02 wide between
+  // them, narrower than a voxel, which stage 1 closes by a bridge. The bridge's closest source is
+  // the cylinders' walls, facing sideways: it lies on no source surface. Points on a cylinder are
+  // the source's, also where the output's normal turns up to 65 degrees from it (stage 1 rounding
+  // a crease) or faces the cylinder's front from behind (the back of a sheet); far points are caps.
+  Mesh m;
+  m.part_names = {"two cylinders"};
+  const double pi = 3.14159265358979323846, radius = 0.5, axis = 0.51;
+  const int around = 96, rows = 4;
+  for (double side : {-1.0, 1.0}) {
+    const Index first_point = static_cast<Index>(m.points.size()), first_uv = static_cast<Index>(m.uvs.size());
+    for (int j = 0; j <= rows; ++j)
+      for (int i = 0; i <= around; ++i) {
+        const double a = 2 * pi * i / around;
+        if (i < around) m.points.emplace_back(side * axis + radius * std::cos(a), double(j) / rows, radius * std::sin(a));
+        m.uvs.emplace_back((side < 0 ? 0.0 : 0.5) + 0.45 * i / around, 0.9 * j / rows);
+      }
+    for (int j = 0; j < rows; ++j)
+      for (int i = 0; i < around; ++i) {
+        auto point = [&](int ii, int jj) { return first_point + Index(jj * around + ii % around); };
+        auto uv = [&](int ii, int jj) { return first_uv + Index(jj * (around + 1) + ii); };
+        const Index q[4] = {point(i, j), point(i + 1, j), point(i + 1, j + 1), point(i, j + 1)};
+        const Index u[4] = {uv(i, j), uv(i + 1, j), uv(i + 1, j + 1), uv(i, j + 1)};
+        m.add_face(q, u, 4, 0, kNone);
+      }
+  }
+  const uv::SourceAtlas atlas(triangulate(m), {});
+  const double created_distance = 0.2;
+  const Vec3 up(0, 0, 1);
+  // The bridge at the narrowest of the gap, and higher up where the walls turn towards it.
+  EXPECT_TRUE(uv::on_created_surface(atlas, Vec3(0, 0.5, 0.05), up, created_distance));
+  EXPECT_TRUE(uv::on_created_surface(atlas, Vec3(0, 0.5, 0.1), up, created_distance));
+  // On top of a cylinder, and on its side facing the gap.
+  EXPECT_FALSE(uv::on_created_surface(atlas, Vec3(axis, 0.5, radius), up, created_distance));
+  EXPECT_FALSE(uv::on_created_surface(atlas, Vec3(-axis, 0.5, radius), up, created_distance));
+  EXPECT_FALSE(uv::on_created_surface(atlas, Vec3(axis - radius, 0.5, 0), Vec3(-1, 0, 0), created_distance));
+  // Turned from the cylinder's normal (here +z) by 65 degrees: the source's; by 80: not.
+  auto turned = [&](double degrees) { return Vec3(std::sin(degrees * pi / 180), 0, std::cos(degrees * pi / 180)); };
+  EXPECT_FALSE(uv::on_created_surface(atlas, Vec3(axis, 0.5, radius), turned(65), created_distance));
+  EXPECT_TRUE(uv::on_created_surface(atlas, Vec3(axis, 0.5, radius), turned(80), created_distance));
+  EXPECT_TRUE(uv::on_created_surface(atlas, Vec3(axis, 0.5, radius), turned(120), created_distance));
+  // Facing the cylinder's front from behind, as the back of a sheet's shell does: the source's.
+  EXPECT_FALSE(uv::on_created_surface(atlas, Vec3(axis, 0.5, radius + 0.01), -up, created_distance));
+  // Far from the source (a cap), and a degenerate triangle on the source (no facing to judge).
+  EXPECT_TRUE(uv::on_created_surface(atlas, Vec3(axis, 0.5, radius + 0.3), up, created_distance));
+  EXPECT_FALSE(uv::on_created_surface(atlas, Vec3(axis, 0.5, radius), Vec3::Zero(), created_distance));
+
+  // flag_created on whole surfaces. A bridge strip over the gap: every face created. A step on
+  // top of a cylinder, as an unremeshed isosurface makes (two flat treads and a vertical riser):
+  // the riser faces sideways, but the surface around it faces up, so it is the source's.
+  uv::UVSurface bridge;
+  for (int j = 0; j <= 4; ++j)
+    for (int i = 0; i <= 4; ++i) bridge.points.emplace_back(-0.02 + 0.01 * i, 0.3 + 0.1 * j, 0.05);
+  for (int j = 0; j < 4; ++j)
+    for (int i = 0; i < 4; ++i) {
+      const Index a = Index(j * 5 + i);
+      bridge.triangles.push_back({a, a + 1, a + 6});
+      bridge.triangles.push_back({a, a + 6, a + 5});
+    }
+  uv::flag_created(atlas, bridge, created_distance);
+  ASSERT_EQ(bridge.created.size(), bridge.triangles.size());
+  for (char c : bridge.created) EXPECT_EQ(c, uv::kCreatedTurned);
+  uv::UVSurface step;
+  const double x0 = axis - 0.03, x1 = axis, x2 = axis + 0.03, low = radius - 0.001, high = radius + 0.004;
+  step.points = {{x0, 0.4, low}, {x1, 0.4, low}, {x1, 0.6, low}, {x0, 0.6, low},       // lower tread
+                 {x1, 0.4, high}, {x2, 0.4, high}, {x2, 0.6, high}, {x1, 0.6, high}};  // upper tread
+  step.triangles = {{0, 1, 2}, {0, 2, 3}, {4, 5, 6}, {4, 6, 7},
+                    {1, 4, 7}, {1, 7, 2}};  // the riser at x = axis, facing -x
+  EXPECT_TRUE(uv::on_created_surface(atlas, Vec3(x1, 0.5, 0.5 * (low + high)), Vec3(-1, 0, 0), created_distance));
+  uv::flag_created(atlas, step, created_distance);
+  for (std::size_t t = 0; t < step.triangles.size(); ++t) EXPECT_EQ(step.created[t], 0) << "triangle " << t;
+  // Lifted above the cylinder by more than created_distance: a cap.
+  for (Vec3& p : step.points) p.z() += 0.3;
+  uv::flag_created(atlas, step, created_distance);
+  for (std::size_t t = 0; t < step.triangles.size(); ++t) EXPECT_EQ(step.created[t], uv::kCreatedFar) << "triangle " << t;
+}
+
 TEST(UVFidelity, OrientationIsJudgedAgainstTheSheetWhoseUVsTheFaceCarries) {
   // Two overlapping unit squares facing +z, 0.5e-3 apart, each its own chart: the lower one's UVs
   // keep its orientation, the upper one's are mirrored. A face just under the upper sheet (its
@@ -601,10 +679,10 @@ TEST(UVTransfer, BisectionStopsWhereSmallerTrianglesDoNotHelp) {
 }
 
 /// Model, bound on broken faces (%), bound on faces with density in [0.5, 2] (%), smallest angle,
-/// bounds on the p99 and the largest error (texels).
+/// bounds on the p99 and the largest error (texels) and on flipped faces (%).
 struct CutBounds {
   const char* path;
-  double broken_percent, density_inside_percent, min_angle_degrees, p99_texels, max_texels;
+  double broken_percent, density_inside_percent, min_angle_degrees, p99_texels, max_texels, flipped_percent;
 };
 void PrintTo(const CutBounds& b, std::ostream* os) { *os << b.path; }
 class UVCutModel : public ::testing::TestWithParam<CutBounds> {};
@@ -619,24 +697,28 @@ TEST_P(UVCutModel, CutKeepsTheSeamsAndTheSurfaceSimulationReady) {
   EXPECT_GE(c["density_ratio"]["inside_percent"].get<double>(), GetParam().density_inside_percent);
   EXPECT_LE(c["texels"]["p99"].get<double>(), GetParam().p99_texels);
   EXPECT_LE(c["texels"]["max"].get<double>(), GetParam().max_texels);
+  EXPECT_LE(100.0 * c["flipped_faces"].get<double>() / c["faces"].get<double>(), GetParam().flipped_percent);
   // The second cut's needles and caps are flipped, collapsed or moved away.
   for (const auto& p : cut["parts"])
     EXPECT_GT(p["quality"]["min_angle_degrees"].get<double>(), GetParam().min_angle_degrees) << p["name"];
 }
 
 INSTANTIATE_TEST_SUITE_P(Data, UVCutModel,
-                         // Measured: density in [0.5, 2] bob 100%, tongue 100%, body 99.48% (the
-                         // acceptance's 99.9% not met yet), blub 94.4%; smallest angle bob 9.8,
-                         // tongue 14.7, body 2.0, blub 3.3; p99 and max: bob 0.42 and 1.3 texels
+                         // Measured: density in [0.5, 2] bob 100%, tongue 100%, body 99.61% (the
+                         // acceptance's 99.9% not met yet), blub 95.6%; smallest angle bob 9.8,
+                         // tongue 14.7, body 2.4, blub 8.7; p99 and max: bob 0.42 and 1.3 texels
                          // (of its 2048^2 texture; 0.77 and 2.35 before the bisection), tongue
-                         // 0.34 and 1.22, body 0.34 and 474 (the closed lips). Broken faces: body
+                         // 0.34 and 1.22, body 0.34 and 15.4 (the closed lips). Broken faces: body
                          // 0.34% and blub 2.5% before the jumps inside a chart were cut (toes,
-                         // lips, the rims of blub's fins, thinner than a voxel), 0.06% and 0.15%
-                         // after.
-                         ::testing::Values(CutBounds{"classic_uv/bob_tri.obj", 0.1, 99.9, 8.0, 0.5, 2.0},
-                                           CutBounds{"anatomical_uv/sofa_tongue.obj", 0.5, 99.9, 12.0, 0.5, 2.0},
-                                           CutBounds{"anatomical_uv/makehuman_body_only_EXTRACTED.obj", 0.15, 99.3, 1.5, 0.5, 1e9},
-                                           CutBounds{"classic_uv/blub_control_mesh.obj", 0.4, 94.0, 2.5, 2.0, 1e9}),
+                         // lips, the rims of blub's fins, thinner than a voxel), 0.04% and 0.15%
+                         // after. Flipped: body 145 (0.28%) and blub 336 (1.3%) while the bridges
+                         // over closed gaps and the rims around blub's fins were measured as the
+                         // source's surface, 47 (0.09%) and 141 (0.55%) since they are counted as
+                         // created (the output is the same).
+                         ::testing::Values(CutBounds{"classic_uv/bob_tri.obj", 0.1, 99.9, 8.0, 0.5, 2.0, 0.0},
+                                           CutBounds{"anatomical_uv/sofa_tongue.obj", 0.5, 99.9, 12.0, 0.5, 2.0, 0.0},
+                                           CutBounds{"anatomical_uv/makehuman_body_only_EXTRACTED.obj", 0.1, 99.5, 1.5, 0.5, 1e9, 0.15},
+                                           CutBounds{"classic_uv/blub_control_mesh.obj", 0.3, 95.3, 2.5, 2.0, 1e9, 0.7}),
                          [](const auto& info) { return ::simready::test::test_name_from_path(info.param.path); });
 
 TEST(UVTransfer, MakehumanWithHelpersComesOutDisjointWithItsSkinMapped) {

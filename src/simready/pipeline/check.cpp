@@ -128,14 +128,9 @@ CheckResult check(const Mesh& result_in, const Mesh* source, const CheckOptions&
         surface.triangles = s.triangles;
         surface.uvs = s.uvs;
         surface.chart.assign(s.triangles.size(), kNone);
-        // Surface farther than two voxels from every source face was created (hole caps, contact
-        // faces), as convert flags it: its figures are reported apart.
-        surface.created.assign(s.triangles.size(), 0);
-        for (std::size_t t = 0; t < s.triangles.size(); ++t) {
-          const Triangle& tri = s.triangles[t];
-          const Vec3 a = s.points[tri[0]], b = s.points[tri[1]], c = s.points[tri[2]];
-          surface.created[t] = atlas->locate((a + b + c) / 3.0, (b - a).cross(c - a).normalized()).distance > 2 * voxel;
-        }
+        // Surface stage 1 created (farther than two voxels from every source face, or facing away
+        // from its closest one), as convert flags it: its figures are reported apart.
+        uv::flag_created(*atlas, surface, 2 * voxel);
         metrics::UVFidelityOptions fo;
         std::array<double, 2> texels{1024, 1024};
         if (options.texture_size > 0) {

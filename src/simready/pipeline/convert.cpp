@@ -973,9 +973,10 @@ void transfer_part_uvs(Part& part, uv::TransferMode mode, const Mesh& tri, const
     // the side-by-side table (what a separate --uv-transfer nearest / island run would report).
     for (const uv::TransferMode baseline : {uv::TransferMode::nearest, uv::TransferMode::island}) {
       const auto tb = Clock::now();
-      const uv::UVSurface b = baseline == uv::TransferMode::nearest ? uv::transfer_nearest(atlas, before.points, before.triangles, to)
-                                                                   : uv::transfer_island(atlas, before.points, before.triangles, to);
+      uv::UVSurface b = baseline == uv::TransferMode::nearest ? uv::transfer_nearest(atlas, before.points, before.triangles, to)
+                                                             : uv::transfer_island(atlas, before.points, before.triangles, to);
       const double transfer_seconds = seconds_since(tb);
+      uv::flag_created(atlas, b, to.created_distance);  // as the result's figures count it
       metrics::UVFidelity f = metrics::measure_uv_fidelity(atlas, b, fo);
       f.faces.clear();
       j["comparison"][uv::to_string(baseline)] = {{"fidelity", metrics::to_json(f)}, {"seconds", transfer_seconds}};
@@ -1121,7 +1122,11 @@ void transfer_part_uvs(Part& part, uv::TransferMode mode, const Mesh& tri, const
   j["same_host_triangles"] = s.same_host_triangles;
   j["seconds"] = seconds_since(t0);
   const auto t1 = Clock::now();
-  part.uv_fidelity = measured ? std::move(*measured) : metrics::measure_uv_fidelity(atlas, s, fo);
+  // The figures count as created also the surface turned away from the source (bridges over
+  // gaps stage 1 closed, rims around thin sheets); the decisions above used the transfers' flags.
+  const std::vector<char> transfer_flags = s.created;
+  uv::flag_created(atlas, s, to.created_distance);
+  part.uv_fidelity = measured && s.created == transfer_flags ? std::move(*measured) : metrics::measure_uv_fidelity(atlas, s, fo);
   j["fidelity"] = metrics::to_json(*part.uv_fidelity);
   j["fidelity_seconds"] = seconds_since(t1);
   part.uv = std::move(s);

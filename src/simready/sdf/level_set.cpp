@@ -9,6 +9,7 @@
 #include <openvdb/tools/GridTransformer.h>
 #include <openvdb/tools/LevelSetMeasure.h>
 #include <openvdb/tools/LevelSetRebuild.h>
+#include <openvdb/tools/Morphology.h>
 #include <openvdb/tools/MeshToVolume.h>
 #include <openvdb/tools/SignedFloodFill.h>
 #include <openvdb/tools/VolumeToMesh.h>
@@ -461,14 +462,40 @@ std::size_t activate_blocks(openvdb::FloatGrid& grid, const std::vector<openvdb:
   for (const openvdb::Coord& origin : blocks)
     w->tree().sparseFill(openvdb::CoordBBox(origin.offsetBy(-1), origin.offsetBy(kBlock)), 0.0f, true);
   w->tree().voxelizeActiveTiles();
+  auto position_of = [voxel_size](const openvdb::Coord& c) {
+    return Vec3(c.x() * voxel_size, c.y() * voxel_size, c.z() * voxel_size);
+  };
+  // Coarsely first (a third of the cost; see winding_for_side), then accurately where the value
+  // lands near 0.5 and at those voxels' face neighbours: every voxel whose sign, or whose distance
+  // to the w = 0.5 surface through its gradient, shapes the isosurface. Farther voxels keep the
+  // coarse value, on the right side of 0.5, and take the smaller distance to the mesh.
+  openvdb::MaskGrid::Ptr near_half = openvdb::MaskGrid::create();
   {
     openvdb::tree::LeafManager<openvdb::FloatTree> leaves(w->tree());
+    std::mutex merging;
     leaves.foreach([&](openvdb::FloatTree::LeafNodeType& leaf, std::size_t) {
+      openvdb::MaskGrid::TreeType local;
       for (auto it = leaf.beginValueOn(); it; ++it) {
-        const openvdb::Coord c = it.getCoord();
-        it.setValue(static_cast<float>(winding(Vec3(c.x() * voxel_size, c.y() * voxel_size, c.z() * voxel_size))));
+        const float coarse = static_cast<float>(winding.evaluate_with(position_of(it.getCoord()), kCoarseBeta));
+        it.setValue(coarse);
+        if (std::abs(coarse - 0.5) < kCoarseMargin) local.setValueOn(it.getCoord());
       }
+      if (local.empty()) return;
+      const std::lock_guard<std::mutex> lock(merging);
+      near_half->tree().topologyUnion(local);
     });
+  }
+  openvdb::tools::dilateActiveValues(near_half->tree(), 1, openvdb::tools::NN_FACE, openvdb::tools::IGNORE_TILES);
+  near_half->tree().topologyIntersection(w->tree());
+  std::vector<openvdb::Coord> refine;
+  refine.reserve(near_half->activeVoxelCount());
+  for (auto it = near_half->cbeginValueOn(); it; ++it) refine.push_back(it.getCoord());
+  std::vector<float> accurate(refine.size());
+  tbb::parallel_for(std::size_t(0), refine.size(),
+                    [&](std::size_t i) { accurate[i] = static_cast<float>(winding(position_of(refine[i]))); });
+  {
+    auto accessor = w->getAccessor();
+    for (std::size_t i = 0; i < refine.size(); ++i) accessor.setValueOnly(refine[i], accurate[i]);
   }
   // Values of every voxel of the blocks, computed in parallel, written serially. A voxel already
   // in the band keeps its distance to the mesh (exact there, or already the smaller of the two).

@@ -44,10 +44,15 @@ UVSurface empty_surface(std::vector<Vec3> points, std::vector<Triangle> triangle
   return s;
 }
 
-void flag_created(const SourceAtlas& atlas, UVSurface& s, const TransferOptions& options) {
+/// The transfers' created flags: triangles farther than created_distance from every host, whose
+/// UVs have no source to come from (their new points take UVs halfway along their edges, and the
+/// sliver clean-up keeps their border). The figures also count the triangles turned away from
+/// the source as created (flag_created), once the surface is final.
+void flag_far(const SourceAtlas& atlas, UVSurface& s, double created_distance) {
+  s.created.resize(s.triangles.size());
   parallel_for(s.triangles.size(), [&](std::size_t t) {
     const Host h = atlas.locate(centroid(s.points, s.triangles[t]), face_normal(s.points, s.triangles[t]));
-    s.created[t] = h.distance > options.created_distance ? 1 : 0;
+    s.created[t] = h.triangle == kNone || h.distance > created_distance ? kCreatedFar : 0;
   });
 }
 
@@ -369,6 +374,47 @@ const char* to_string(TransferMode mode) {
   return "?";
 }
 
+namespace {
+
+/// \p normal turned from its host's by more than kCreatedFacingDegrees and less than
+/// kSheetBackDegrees. A zero normal (a degenerate triangle) has no facing to judge.
+bool turned_away(const SourceAtlas& atlas, const Vec3& normal, const Host& host) {
+  static const double turned = std::cos(kCreatedFacingDegrees * M_PI / 180.0),
+                      back = std::cos(kSheetBackDegrees * M_PI / 180.0);
+  if (!(normal.squaredNorm() > 0)) return false;
+  const double facing = normal.dot(atlas.normal(host.triangle));
+  return facing < turned && facing > back;
+}
+
+}  // namespace
+
+void flag_created(const SourceAtlas& atlas, UVSurface& s, double created_distance) {
+  s.created.resize(s.triangles.size());
+  // Judged by the triangle's normal and by the surface's around it (the mean of its corners'
+  // vertex normals), created only when both turn away: an isosurface left unremeshed over a
+  // sheet thinner than a voxel is a staircase whose steps face every way, but the surface they
+  // make faces the sheet.
+  const std::vector<Vec3> normals = vertex_normals(s.points, s.triangles);
+  parallel_for(s.triangles.size(), [&](std::size_t t) {
+    const Triangle& tri = s.triangles[t];
+    const Vec3 c = centroid(s.points, tri), own = face_normal(s.points, tri);
+    Vec3 around = normals[tri[0]] + normals[tri[1]] + normals[tri[2]];
+    around = around.squaredNorm() > 0 ? Vec3(around.normalized()) : own;
+    const Host h = atlas.locate(c, own);
+    if (h.triangle == kNone || h.distance > created_distance)
+      s.created[t] = kCreatedFar;
+    else
+      s.created[t] = turned_away(atlas, own, h) && (around == own || on_created_surface(atlas, c, around, created_distance))
+                         ? kCreatedTurned
+                         : 0;
+  });
+}
+
+bool on_created_surface(const SourceAtlas& atlas, const Vec3& centroid, const Vec3& normal, double created_distance) {
+  const Host h = atlas.locate(centroid, normal);
+  return h.triangle == kNone || h.distance > created_distance || turned_away(atlas, normal, h);
+}
+
 std::vector<Vec3> vertex_normals(const std::vector<Vec3>& points, const std::vector<Triangle>& triangles) {
   std::vector<Vec3> n(points.size(), Vec3::Zero());
   for (const Triangle& t : triangles) {
@@ -395,7 +441,7 @@ UVSurface transfer_nearest(const SourceAtlas& atlas, const std::vector<Vec3>& po
     for (int k = 0; k < 3; ++k) s.uvs[t][k] = atlas.uv_at(host[triangles[t][k]]);
     s.chart[t] = atlas.chart(host[triangles[t][0]].triangle);
   }
-  flag_created(atlas, s, options);
+  flag_far(atlas, s, options.created_distance);
   return s;
 }
 
@@ -425,7 +471,7 @@ UVSurface transfer_island(const SourceAtlas& atlas, const std::vector<Vec3>& poi
     s.chart[t] = chart[best];
   });
   corner_uvs_from_charts(atlas, s, options);
-  flag_created(atlas, s, options);
+  flag_far(atlas, s, options.created_distance);
   return s;
 }
 
@@ -815,7 +861,7 @@ UVSurface cut_along_seams(const SourceAtlas& atlas, const std::vector<Vec3>& poi
         s.seam_edges.push_back(half[i].first);
     }
   }
-  flag_created(atlas, s, options);
+  flag_far(atlas, s, options.created_distance);
   return s;
 }
 

@@ -50,7 +50,8 @@ struct TransferOptions {
   /// area is that fraction of its triangle's.
   double snap_ratio = 0.2;
   /// A target triangle whose centroid is farther than this from every host lies on surface that
-  /// stage 1 created (hole caps, contact faces): it is flagged `created`. Required (> 0).
+  /// stage 1 created (hole caps, contact faces): it is flagged `created` (see
+  /// on_created_surface). Required (> 0).
   double created_distance = 0;
   /// cut: edges shorter than this are not split any further. Required (> 0).
   double min_edge_length = 0;
@@ -84,7 +85,9 @@ struct UVSurface {
   /// UV of every corner; NaN for triangles without UVs (their host region has none).
   std::vector<std::array<Vec2, 3>> uvs;
   std::vector<Index> chart;   ///< per triangle, kNone without UVs
-  std::vector<char> created;  ///< per triangle: on surface without a source (see created_distance)
+  /// Per triangle: 0, or on surface without a source: kCreatedFar (every transfer flags these,
+  /// see created_distance) or kCreatedTurned (flag_created, for the figures).
+  std::vector<char> created;
   /// cut: edges whose two triangles have different charts (the embedded seam curves).
   std::vector<std::pair<Index, Index>> seam_edges;
   std::size_t snapped_vertices = 0;   ///< cut: vertices moved onto a seam
@@ -111,6 +114,32 @@ UVSurface transfer_island(const SourceAtlas& atlas, const std::vector<Vec3>& poi
 /// triangles (splits are on edges; snaps move a vertex along one of its edges).
 UVSurface cut_along_seams(const SourceAtlas& atlas, const std::vector<Vec3>& points,
                           const std::vector<Triangle>& triangles, const TransferOptions& options);
+
+/// UVSurface::created values.
+constexpr char kCreatedFar = 1, kCreatedTurned = 2;
+
+/// Whether a target triangle with this centroid and unit normal lies on surface stage 1 created,
+/// where the source has none to take UVs from:
+/// - farther than \p created_distance from every host (hole caps, contact faces between parts);
+/// - or turned more than kCreatedFacingDegrees, and less than kSheetBackDegrees, from its closest
+///   host (SourceAtlas::locate with the normal): the triangle spans a gap narrower than a voxel
+///   that stage 1 closed (between toes, fingers or lips, whose walls are its closest source), or
+///   wraps the rim of a sheet or the edge of a blade thinner than a voxel.
+/// Where stage 1 only rounds a crease of the source (the sharpest on the clean models, spot's
+/// muzzle, turns a face 65 degrees from its host) the surface is the source's; so is the back of
+/// a single-sided sheet (hair cards, clothing), which stage 1 thickens into a shell whose back
+/// faces the sheet's front (turned about 180 degrees) and shows the same texture.
+/// Its UVs still come from one chart; its figures are reported apart.
+bool on_created_surface(const SourceAtlas& atlas, const Vec3& centroid, const Vec3& normal, double created_distance);
+constexpr double kCreatedFacingDegrees = 75, kSheetBackDegrees = 135;
+
+/// s.created[t] for every triangle, for the figures of a final surface: kCreatedFar beyond
+/// created_distance, kCreatedTurned where on_created_surface holds at its centroid both with its
+/// own normal and with the mean of its corners' vertex normals (the surface around it, so that
+/// the steps of a staircase isosurface over a thin sheet are judged by the way the surface
+/// faces). The transfers themselves flag only kCreatedFar: the turned triangles' UVs come from
+/// their charts like all others.
+void flag_created(const SourceAtlas& atlas, UVSurface& s, double created_distance);
 
 /// Area-weighted unit vertex normals.
 std::vector<Vec3> vertex_normals(const std::vector<Vec3>& points, const std::vector<Triangle>& triangles);
