@@ -753,21 +753,29 @@ TEST(UVTransfer, MakehumanWithHelpersComesOutDisjointWithItsSkinMapped) {
   for (const auto& p : r["parts"]) {
     if (!p["uv"].contains("cut") || !p["uv"]["cut"].contains("kept_in_place")) continue;
     const auto& k = p["uv"]["cut"]["kept_in_place"];
-    const std::size_t broken = p["uv"]["fidelity"]["transferred"]["broken_faces"].get<std::size_t>();
+    const auto& fidelity = p["uv"]["fidelity"];
+    const std::size_t broken = fidelity["transferred"]["broken_faces"].get<std::size_t>();
+    const std::size_t all_broken = broken + fidelity["created_surface"]["broken_faces"].get<std::size_t>();
     const bool island = p["uv"].value("fallback", "") == "island";
-    EXPECT_EQ(broken, island ? k["island_broken_faces"].get<std::size_t>() : k["broken_faces"].get<std::size_t>()) << p["name"];
-    EXPECT_LE(broken, k["broken_faces"].get<std::size_t>()) << p["name"];
-    EXPECT_LE(broken, k["island_broken_faces"].get<std::size_t>()) << p["name"];
+    const std::size_t in_place = k["broken_faces"].get<std::size_t>(), by_island = k["island_broken_faces"].get<std::size_t>();
+    // The choice counts the faces the transfers flag (created surface only beyond two voxels);
+    // the figures also count the faces turned away from the source as created. So the kept
+    // variant's count lies between the figures' transferred and all broken faces.
+    const std::size_t kept = island ? by_island : in_place;
+    EXPECT_LE(broken, kept) << p["name"];
+    EXPECT_LE(kept, all_broken) << p["name"];
+    EXPECT_LE(kept, island ? in_place : by_island) << p["name"];
     if (!island) ++kept_in_place;
     if (p["name"] == "helper-hair") {
       EXPECT_FALSE(island);
-      EXPECT_LT(broken, k["island_broken_faces"].get<std::size_t>());
+      EXPECT_LT(in_place, by_island);
     }
   }
   EXPECT_GE(kept_in_place, 2u);  // the hair and the genital helper
-  // All parts: 3.47% broken (4.98% with island labelling wherever the cut met itself), most of
-  // it on the hair and the skirt (thin sheets) and on the tights (a sub-voxel layer once the
-  // body is taken out). The acceptance's 0% is not met; this bounds the current state.
+  // All parts: 3.68% broken (3.47% before the faces turned away from the source were counted as
+  // created, 4.98% with island labelling wherever the cut met itself), most of it on the hair
+  // and the skirt (thin sheets) and on the tights (a sub-voxel layer once the body is taken
+  // out). The acceptance's 0% is not met; this bounds the current state.
   EXPECT_LT(transferred(r)["broken_faces_percent"].get<double>(), 4.0);
 }
 
