@@ -44,18 +44,6 @@ UVSurface empty_surface(std::vector<Vec3> points, std::vector<Triangle> triangle
   return s;
 }
 
-/// The transfers' created flags: triangles farther than created_distance from every host, whose
-/// UVs have no source to come from (their new points take UVs halfway along their edges, and the
-/// sliver clean-up keeps their border). The figures also count the triangles turned away from
-/// the source as created (flag_created), once the surface is final.
-void flag_far(const SourceAtlas& atlas, UVSurface& s, double created_distance) {
-  s.created.resize(s.triangles.size());
-  parallel_for(s.triangles.size(), [&](std::size_t t) {
-    const Host h = atlas.locate(centroid(s.points, s.triangles[t]), face_normal(s.points, s.triangles[t]));
-    s.created[t] = h.triangle == kNone || h.distance > created_distance ? kCreatedFar : 0;
-  });
-}
-
 /// Corner UVs of every triangle from its chart (s.chart set): each corner is projected inside
 /// the chart; the slit rule, and a UV triangle that would turn against its host, replace a
 /// triangle's corners by one host's affine map (the "same host primitive" rule).
@@ -388,25 +376,26 @@ bool turned_away(const SourceAtlas& atlas, const Vec3& normal, const Host& host)
 
 }  // namespace
 
-void flag_created(const SourceAtlas& atlas, UVSurface& s, double created_distance) {
+void flag_created(const SourceAtlas& atlas, UVSurface& s, double created_distance, bool turned) {
   s.created.resize(s.triangles.size());
   // Judged by the triangle's normal and by the surface's around it (the mean of its corners'
   // vertex normals), created only when both turn away: an isosurface left unremeshed over a
   // sheet thinner than a voxel is a staircase whose steps face every way, but the surface they
   // make faces the sheet.
-  const std::vector<Vec3> normals = vertex_normals(s.points, s.triangles);
+  const std::vector<Vec3> normals = turned ? vertex_normals(s.points, s.triangles) : std::vector<Vec3>();
   parallel_for(s.triangles.size(), [&](std::size_t t) {
     const Triangle& tri = s.triangles[t];
     const Vec3 c = centroid(s.points, tri), own = face_normal(s.points, tri);
+    const Host h = atlas.locate(c, own);
+    if (h.triangle == kNone || h.distance > created_distance) {
+      s.created[t] = kCreatedFar;
+      return;
+    }
+    s.created[t] = 0;
+    if (!turned || !turned_away(atlas, own, h)) return;
     Vec3 around = normals[tri[0]] + normals[tri[1]] + normals[tri[2]];
     around = around.squaredNorm() > 0 ? Vec3(around.normalized()) : own;
-    const Host h = atlas.locate(c, own);
-    if (h.triangle == kNone || h.distance > created_distance)
-      s.created[t] = kCreatedFar;
-    else
-      s.created[t] = turned_away(atlas, own, h) && (around == own || on_created_surface(atlas, c, around, created_distance))
-                         ? kCreatedTurned
-                         : 0;
+    if (around == own || on_created_surface(atlas, c, around, created_distance)) s.created[t] = kCreatedTurned;
   });
 }
 
@@ -441,7 +430,7 @@ UVSurface transfer_nearest(const SourceAtlas& atlas, const std::vector<Vec3>& po
     for (int k = 0; k < 3; ++k) s.uvs[t][k] = atlas.uv_at(host[triangles[t][k]]);
     s.chart[t] = atlas.chart(host[triangles[t][0]].triangle);
   }
-  flag_far(atlas, s, options.created_distance);
+  flag_created(atlas, s, options.created_distance, false);
   return s;
 }
 
@@ -471,7 +460,7 @@ UVSurface transfer_island(const SourceAtlas& atlas, const std::vector<Vec3>& poi
     s.chart[t] = chart[best];
   });
   corner_uvs_from_charts(atlas, s, options);
-  flag_far(atlas, s, options.created_distance);
+  flag_created(atlas, s, options.created_distance, false);
   return s;
 }
 
@@ -861,7 +850,7 @@ UVSurface cut_along_seams(const SourceAtlas& atlas, const std::vector<Vec3>& poi
         s.seam_edges.push_back(half[i].first);
     }
   }
-  flag_far(atlas, s, options.created_distance);
+  flag_created(atlas, s, options.created_distance, false);
   return s;
 }
 

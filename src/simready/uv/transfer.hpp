@@ -137,9 +137,10 @@ constexpr double kCreatedFacingDegrees = 75, kSheetBackDegrees = 135;
 /// created_distance, kCreatedTurned where on_created_surface holds at its centroid both with its
 /// own normal and with the mean of its corners' vertex normals (the surface around it, so that
 /// the steps of a staircase isosurface over a thin sheet are judged by the way the surface
-/// faces). The transfers themselves flag only kCreatedFar: the turned triangles' UVs come from
-/// their charts like all others.
-void flag_created(const SourceAtlas& atlas, UVSurface& s, double created_distance);
+/// faces). The transfers themselves flag only kCreatedFar (\p turned false): the turned
+/// triangles' UVs come from their charts like all others, and their new points take UVs from
+/// there too, where a far triangle's take them halfway along their edges.
+void flag_created(const SourceAtlas& atlas, UVSurface& s, double created_distance, bool turned = true);
 
 /// Area-weighted unit vertex normals.
 std::vector<Vec3> vertex_normals(const std::vector<Vec3>& points, const std::vector<Triangle>& triangles);
