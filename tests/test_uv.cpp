@@ -747,33 +747,45 @@ TEST(UVTransfer, MakehumanWithHelpersComesOutDisjointWithItsSkinMapped) {
   EXPECT_TRUE(found_body);
   // The hair's cut meets itself (thin cards, whose walls the snaps push through each other): it
   // is cut again with the points there kept in place, which leaves fewer broken faces than
-  // island labelling would (measured: 2244 against 3189). Where island labelling is the better
-  // one (the skirt, the tights), it is kept instead.
-  std::size_t kept_in_place = 0;
+  // island labelling would (measured: 2196 against 3107). Where island labelling is the better
+  // one (the skirt, the tights), it is kept instead. The skirt's remesh along the seams does not
+  // verify, its unremeshed cut does: compared with island labelling the same way (859 against
+  // 713 broken faces).
+  std::size_t kept_in_place = 0, compared_unremeshed = 0;
   for (const auto& p : r["parts"]) {
-    if (!p["uv"].contains("cut") || !p["uv"]["cut"].contains("kept_in_place")) continue;
-    const auto& k = p["uv"]["cut"]["kept_in_place"];
+    if (!p["uv"].contains("cut")) continue;
+    const auto& cut = p["uv"]["cut"];
+    const bool in_place_record = cut.contains("kept_in_place");
+    if (!in_place_record && !cut.contains("kept_unremeshed")) continue;
+    const auto& k = in_place_record ? cut["kept_in_place"] : cut["kept_unremeshed"];
     const auto& fidelity = p["uv"]["fidelity"];
     const std::size_t broken = fidelity["transferred"]["broken_faces"].get<std::size_t>();
     const std::size_t all_broken = broken + fidelity["created_surface"]["broken_faces"].get<std::size_t>();
     const bool island = p["uv"].value("fallback", "") == "island";
-    const std::size_t in_place = k["broken_faces"].get<std::size_t>(), by_island = k["island_broken_faces"].get<std::size_t>();
+    const std::size_t by_cut = k["broken_faces"].get<std::size_t>(), by_island = k["island_broken_faces"].get<std::size_t>();
     // The choice counts the faces the transfers flag (created surface only beyond two voxels);
     // the figures also count the faces turned away from the source as created. So the kept
     // variant's count lies between the figures' transferred and all broken faces.
-    const std::size_t kept = island ? by_island : in_place;
+    const std::size_t kept = island ? by_island : by_cut;
     EXPECT_LE(broken, kept) << p["name"];
     EXPECT_LE(kept, all_broken) << p["name"];
-    EXPECT_LE(kept, island ? in_place : by_island) << p["name"];
-    if (!island) ++kept_in_place;
+    EXPECT_LE(kept, island ? by_cut : by_island) << p["name"];
+    if (in_place_record && !island) ++kept_in_place;
+    if (!in_place_record) ++compared_unremeshed;
     if (p["name"] == "helper-hair") {
+      EXPECT_TRUE(in_place_record);
       EXPECT_FALSE(island);
-      EXPECT_LT(in_place, by_island);
+      EXPECT_LT(by_cut, by_island);
+    }
+    if (p["name"] == "helper-skirt") {
+      EXPECT_FALSE(in_place_record);
+      EXPECT_TRUE(island);
     }
   }
+  EXPECT_GE(compared_unremeshed, 2u);  // the skirt and the body
   EXPECT_GE(kept_in_place, 2u);  // the hair and the genital helper
-  // All parts: 3.68% broken (3.47% before the faces turned away from the source were counted as
-  // created, 4.98% with island labelling wherever the cut met itself), most of it on the hair
+  // All parts: 3.55% broken (3.68% before the unremeshed cut was compared with island
+  // labelling, 4.98% with island labelling wherever the cut met itself), most of it on the hair
   // and the skirt (thin sheets) and on the tights (a sub-voxel layer once the body is taken
   // out). The acceptance's 0% is not met; this bounds the current state.
   EXPECT_LT(transferred(r)["broken_faces_percent"].get<double>(), 4.0);

@@ -1008,6 +1008,7 @@ void transfer_part_uvs(Part& part, uv::TransferMode mode, const Mesh& tri, const
                   {"seam_edges", cut.seam_edges.size()},
                   {"triangles", cut.triangles.size()}};
       bool done = false;
+      std::string unremeshed_why;  // why the cut was not remeshed, when it was tried
       if (part.remeshed) {
         // Remesh with the seams hard, at the part's own sizing, projecting as stage 1 did (onto
         // the source where it is trusted, else onto the isosurface).
@@ -1028,8 +1029,7 @@ void transfer_part_uvs(Part& part, uv::TransferMode mode, const Mesh& tri, const
                                                   {"seam_collapses", slivers.seam_collapses},
                                                   {"moves", slivers.moves}}}};
           if (!done)
-            part.warnings.push_back("UV cut: the surface remeshed along the seams was not simulation ready (" +
-                                    part.failures.front() + "); kept the cut without remeshing");
+            unremeshed_why = "the surface remeshed along the seams was not simulation ready (" + part.failures.front() + ")";
           else {
             measured = refine_uv_cut(part, atlas, s, to, so, fo, options, tetgen_seconds, j["cut"]);
             if (!measured) measured = metrics::measure_uv_fidelity(atlas, s, fo);
@@ -1038,16 +1038,52 @@ void transfer_part_uvs(Part& part, uv::TransferMode mode, const Mesh& tri, const
               measured = std::move(bisected);
           }
         } catch (const std::invalid_argument& e) {
-          part.warnings.push_back(std::string("UV cut: not remeshed along the seams: ") + e.what());
+          unremeshed_why = std::string("not remeshed along the seams (") + e.what() + ")";
         }
       }
       j["cut"]["remeshed"] = done;
+      // A fallback cut (unremeshed, or in place) keeps the cut's slivers along the seams, which
+      // may serve worse than island labelling does on the stage 1 surface: the one with fewer
+      // broken faces (then fewer flipped ones) is kept. \return whether island labelling was.
+      auto keep_island_if_better = [&](nlohmann::json& record, const std::string& why, const std::string& variant) {
+        metrics::UVFidelity cut_fidelity = metrics::measure_uv_fidelity(atlas, s, fo);
+        uv::UVSurface island = uv::transfer_island(atlas, before.points, before.triangles, to);
+        metrics::UVFidelity by_island = metrics::measure_uv_fidelity(atlas, island, fo);
+        const auto& a = cut_fidelity.transferred;
+        const auto& b = by_island.transferred;
+        const bool island_better = b.broken_faces < a.broken_faces ||
+                                   (b.broken_faces == a.broken_faces && b.flipped_faces < a.flipped_faces);
+        record["broken_faces"] = a.broken_faces;
+        record["flipped_faces"] = a.flipped_faces;
+        record["island_broken_faces"] = b.broken_faces;
+        record["island_flipped_faces"] = b.flipped_faces;
+        if (!island_better) {
+          part.warnings.push_back(fmt::format("UV cut: {}; {}", why, variant));
+          measured = std::move(cut_fidelity);
+          return false;
+        }
+        part.warnings.push_back(fmt::format("UV cut: {}; island labelling on the stage 1 surface left fewer broken faces "
+                                            "({} against {}) than {}",
+                                            why, b.broken_faces, a.broken_faces, variant));
+        j["fallback"] = "island";
+        s = std::move(island);
+        measured = std::move(by_island);
+        part.result = before;
+        verify_part(part, options.run_tetgen, tetgen_seconds);
+        return true;
+      };
+      std::string failure, in_place_failure;  // why the unremeshed cut, and the cut in place, did not verify
       if (!done) {
         s = std::move(cut);
         part.result = {s.points, s.triangles};
         done = verify_part(part, options.run_tetgen, tetgen_seconds);
+        if (done && !unremeshed_why.empty()) {
+          j["cut"]["kept_unremeshed"] = nlohmann::json::object();
+          keep_island_if_better(j["cut"]["kept_unremeshed"], unremeshed_why, "kept the cut without remeshing");
+        } else if (!unremeshed_why.empty()) {
+          part.warnings.push_back("UV cut: " + unremeshed_why);
+        }
       }
-      std::string failure, in_place_failure;  // why the unremeshed cut, and the cut in place, did not verify
       if (!done) {
         // On a thin shell the snaps and the needle collapses can push one wall through the
         // other: cut again with the points kept where stage 1 put them around the triangles that
@@ -1069,42 +1105,15 @@ void transfer_part_uvs(Part& part, uv::TransferMode mode, const Mesh& tri, const
           if (!done) in_place_failure = part.failures.front();
         }
         if (done) {
-          // Its slivers along the seams may serve worse than island labelling does on the stage 1
-          // surface: the one with fewer broken faces (then fewer flipped ones) is kept.
-          metrics::UVFidelity in_place = metrics::measure_uv_fidelity(atlas, s, fo);
-          uv::UVSurface island = uv::transfer_island(atlas, before.points, before.triangles, to);
-          metrics::UVFidelity by_island = metrics::measure_uv_fidelity(atlas, island, fo);
-          const auto& a = in_place.transferred;
-          const auto& b = by_island.transferred;
-          const bool island_better = b.broken_faces < a.broken_faces ||
-                                     (b.broken_faces == a.broken_faces && b.flipped_faces < a.flipped_faces);
           j["cut"]["kept_in_place"] = {{"rounds", rounds},
                                        {"intersecting_pairs", pairs_before},
                                        {"frozen_triangles", met.triangles.size()},
                                        {"split_edges", s.split_edges},
                                        {"snapped_vertices", s.snapped_vertices},
                                        {"seam_edges", s.seam_edges.size()},
-                                       {"triangles", s.triangles.size()},
-                                       {"broken_faces", a.broken_faces},
-                                       {"flipped_faces", a.flipped_faces},
-                                       {"island_broken_faces", b.broken_faces},
-                                       {"island_flipped_faces", b.flipped_faces}};
-          if (island_better) {
-            part.warnings.push_back(fmt::format("UV cut: the cut surface was not simulation ready ({}); island labelling on "
-                                                "the stage 1 surface left fewer broken faces ({} against {}) than the cut "
-                                                "again without moving the points around those triangles",
-                                                failure, b.broken_faces, a.broken_faces));
-            j["fallback"] = "island";
-            s = std::move(island);
-            measured = std::move(by_island);
-            part.result = before;
-            verify_part(part, options.run_tetgen, tetgen_seconds);
-          } else {
-            part.warnings.push_back(fmt::format("UV cut: the cut surface was not simulation ready ({}); cut again without "
-                                                "moving the points around those triangles",
-                                                failure));
-            measured = std::move(in_place);
-          }
+                                       {"triangles", s.triangles.size()}};
+          keep_island_if_better(j["cut"]["kept_in_place"], "the cut surface was not simulation ready (" + failure + ")",
+                                "the cut again without moving the points around those triangles");
         }
       }
       if (!done) {
