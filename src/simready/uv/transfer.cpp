@@ -561,6 +561,18 @@ UVSurface cut_along_seams(const SourceAtlas& atlas, const std::vector<Vec3>& poi
     if ((atlas.uv_extended(h_lo.triangle, h_hi.point) - atlas.uv_at(h_hi)).norm() <= 0.5 * jump) return -1;
     return 0.5 * (lo + hi);
   };
+  // A round decides again only where the round before changed something. An edge it kept, or a
+  // triangle it left as it was, whose points neither moved nor were added (nor a point of a
+  // triangle around them, which turns their normals), gets the same decision: it is kept again
+  // without its host searches, which dominate the cut of a dense atlas.
+  std::vector<char> dirty(P.size(), 1);
+  std::vector<std::pair<Index, Index>> kept_edges;       // sorted
+  std::vector<std::array<Index, 3>> kept_triangles;      // sorted corners, sorted
+  auto sorted_corners = [](const Triangle& t) {
+    std::array<Index, 3> c{t[0], t[1], t[2]};
+    std::sort(c.begin(), c.end());
+    return c;
+  };
   for (int round = 0; round < options.max_rounds; ++round) {
     std::vector<Edge> edges;
     edges.reserve(3 * T.size());
@@ -578,6 +590,8 @@ UVSurface cut_along_seams(const SourceAtlas& atlas, const std::vector<Vec3>& poi
     std::vector<Decision> decision(edges.size());
     parallel_for(edges.size(), [&](std::size_t i) {
       const Edge& e = edges[i];
+      if (!dirty[e.a] && !dirty[e.b] && std::binary_search(kept_edges.begin(), kept_edges.end(), std::make_pair(e.a, e.b)))
+        return;
       const Vec3 &pa = P[e.a], &pb = P[e.b];
       const double len = (pb - pa).norm();
       if (len < min_len) return;
@@ -646,8 +660,12 @@ UVSurface cut_along_seams(const SourceAtlas& atlas, const std::vector<Vec3>& poi
         d.kind = Decision::split;
       }
     });
+    kept_edges.clear();
+    for (std::size_t i = 0; i < edges.size(); ++i)
+      if (decision[i].kind == Decision::keep) kept_edges.emplace_back(edges[i].a, edges[i].b);
     // Snaps first, at most one per vertex; edges at a snapped vertex wait for the next round
     // (their split points were found on the edge before the move).
+    const std::size_t points_before = P.size();
     std::vector<char> moved(P.size(), 0);
     std::size_t changes = 0;
     for (std::size_t i = 0; i < edges.size(); ++i) {
@@ -717,6 +735,7 @@ UVSurface cut_along_seams(const SourceAtlas& atlas, const std::vector<Vec3>& poi
       ++changes;
       return true;
     };
+    std::vector<std::array<Index, 3>> left_as_they_were;
     for (const Triangle& t : T) {
       std::array<Index, 3> mid;
       int count = 0;
@@ -725,6 +744,12 @@ UVSurface cut_along_seams(const SourceAtlas& atlas, const std::vector<Vec3>& poi
         count += mid[k] != kNone;
       }
       if (count == 0) {
+        const bool clean = !dirty[t[0]] && !dirty[t[1]] && !dirty[t[2]] && !moved[t[0]] && !moved[t[1]] && !moved[t[2]];
+        if (clean && std::binary_search(kept_triangles.begin(), kept_triangles.end(), sorted_corners(t))) {
+          next.push_back(t);
+          left_as_they_were.push_back(sorted_corners(t));
+          continue;
+        }
         // All edges agree pairwise but the corners share no chart: three charts meet inside.
         Labels c = common(common(label[t[0]], label[t[1]]), label[t[2]]);
         const double area = 0.5 * (P[t[1]] - P[t[0]]).cross(P[t[2]] - P[t[0]]).norm();
@@ -764,6 +789,7 @@ UVSurface cut_along_seams(const SourceAtlas& atlas, const std::vector<Vec3>& poi
           if (insert_point(t, x, std::move(l))) ++s.inserted_junctions;
         } else {
           next.push_back(t);
+          if (splittable && !c.empty()) left_as_they_were.push_back(sorted_corners(t));
         }
         continue;
       }
@@ -798,6 +824,14 @@ UVSurface cut_along_seams(const SourceAtlas& atlas, const std::vector<Vec3>& poi
     }
     T = std::move(next);
     if (changes == 0) break;
+    // The points this round added or moved, and the corners of every triangle at one of them.
+    std::vector<char> changed(P.size(), 0);
+    for (std::size_t v = 0; v < P.size(); ++v) changed[v] = v >= points_before || moved[v];
+    dirty = changed;
+    for (const Triangle& t : T)
+      if (changed[t[0]] || changed[t[1]] || changed[t[2]]) dirty[t[0]] = dirty[t[1]] = dirty[t[2]] = 1;
+    std::sort(left_as_they_were.begin(), left_as_they_were.end());
+    kept_triangles = std::move(left_as_they_were);
   }
 
   {
