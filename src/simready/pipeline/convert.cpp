@@ -1044,7 +1044,7 @@ void transfer_part_uvs(Part& part, uv::TransferMode mode, const Mesh& tri, const
       j["cut"]["remeshed"] = done;
       // A fallback cut (unremeshed, or in place) keeps the cut's slivers along the seams, which
       // may serve worse than island labelling does on the stage 1 surface: the one with fewer
-      // broken faces (then fewer flipped ones) is kept. \return whether island labelling was.
+      // broken faces (then fewer flipped ones) is kept, and both counts go into \p record.
       auto keep_island_if_better = [&](nlohmann::json& record, const std::string& why, const std::string& variant) {
         metrics::UVFidelity cut_fidelity = metrics::measure_uv_fidelity(atlas, s, fo);
         uv::UVSurface island = uv::transfer_island(atlas, before.points, before.triangles, to);
@@ -1060,7 +1060,7 @@ void transfer_part_uvs(Part& part, uv::TransferMode mode, const Mesh& tri, const
         if (!island_better) {
           part.warnings.push_back(fmt::format("UV cut: {}; {}", why, variant));
           measured = std::move(cut_fidelity);
-          return false;
+          return;
         }
         part.warnings.push_back(fmt::format("UV cut: {}; island labelling on the stage 1 surface left fewer broken faces "
                                             "({} against {}) than {}",
@@ -1070,7 +1070,6 @@ void transfer_part_uvs(Part& part, uv::TransferMode mode, const Mesh& tri, const
         measured = std::move(by_island);
         part.result = before;
         verify_part(part, options.run_tetgen, tetgen_seconds);
-        return true;
       };
       std::string failure, in_place_failure;  // why the unremeshed cut, and the cut in place, did not verify
       if (!done) {

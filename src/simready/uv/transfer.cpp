@@ -566,8 +566,8 @@ UVSurface cut_along_seams(const SourceAtlas& atlas, const std::vector<Vec3>& poi
   // triangle around them, which turns their normals), gets the same decision: it is kept again
   // without its host searches, which dominate the cut of a dense atlas.
   std::vector<char> dirty(P.size(), 1);
-  std::vector<std::pair<Index, Index>> kept_edges;       // sorted
-  std::vector<std::array<Index, 3>> kept_triangles;      // sorted corners, sorted
+  std::vector<std::pair<Index, Index>> kept_edges;   // sorted
+  std::vector<std::array<Index, 3>> kept_triangles;  // each one's corners sorted, and sorted
   auto sorted_corners = [](const Triangle& t) {
     std::array<Index, 3> c{t[0], t[1], t[2]};
     std::sort(c.begin(), c.end());
@@ -745,10 +745,13 @@ UVSurface cut_along_seams(const SourceAtlas& atlas, const std::vector<Vec3>& poi
       }
       if (count == 0) {
         const bool clean = !dirty[t[0]] && !dirty[t[1]] && !dirty[t[2]] && !moved[t[0]] && !moved[t[1]] && !moved[t[2]];
-        if (clean && std::binary_search(kept_triangles.begin(), kept_triangles.end(), sorted_corners(t))) {
-          next.push_back(t);
-          left_as_they_were.push_back(sorted_corners(t));
-          continue;
+        if (clean) {
+          const std::array<Index, 3> corners = sorted_corners(t);
+          if (std::binary_search(kept_triangles.begin(), kept_triangles.end(), corners)) {
+            next.push_back(t);
+            left_as_they_were.push_back(corners);
+            continue;
+          }
         }
         // All edges agree pairwise but the corners share no chart: three charts meet inside.
         Labels c = common(common(label[t[0]], label[t[1]]), label[t[2]]);
