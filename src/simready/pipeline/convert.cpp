@@ -1058,7 +1058,7 @@ void transfer_part_uvs(Part& part, uv::TransferMode mode, const Mesh& tri, const
         record["island_broken_faces"] = b.broken_faces;
         record["island_flipped_faces"] = b.flipped_faces;
         if (!island_better) {
-          part.warnings.push_back(fmt::format("UV cut: {}; {}", why, variant));
+          part.warnings.push_back(fmt::format("UV cut: {}; kept {}", why, variant));
           measured = std::move(cut_fidelity);
           return;
         }
@@ -1078,7 +1078,7 @@ void transfer_part_uvs(Part& part, uv::TransferMode mode, const Mesh& tri, const
         done = verify_part(part, options.run_tetgen, tetgen_seconds);
         if (done && !unremeshed_why.empty()) {
           j["cut"]["kept_unremeshed"] = nlohmann::json::object();
-          keep_island_if_better(j["cut"]["kept_unremeshed"], unremeshed_why, "kept the cut without remeshing");
+          keep_island_if_better(j["cut"]["kept_unremeshed"], unremeshed_why, "the cut without remeshing");
         } else if (!unremeshed_why.empty()) {
           part.warnings.push_back("UV cut: " + unremeshed_why);
         }
