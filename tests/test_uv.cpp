@@ -6,6 +6,7 @@
 #include "simready/mesh/triangulate.hpp"
 #include "simready/metrics/uv_fidelity.hpp"
 #include "simready/pipeline/convert.hpp"
+#include "simready/uv/onto_source.hpp"
 #include "simready/uv/slivers.hpp"
 #include "simready/uv/source_atlas.hpp"
 #include "simready/uv/transfer.hpp"
@@ -575,6 +576,8 @@ TEST(Slivers, FlipsCollapsesAndMovesKeepTheChartsTheSeamAndTheUVMap) {
     return worst;
   };
   const double before = min_angle(s);
+  // The cut's counters pass through (the report's second pass reads them after the clean-up).
+  s.snapped_vertices = 3, s.split_edges = 5, s.inserted_junctions = 7, s.same_host_triangles = 11, s.jump_cuts = 13;
   uv::SliverOptions o;
   o.seam_uv_tolerance = 1e-3;
   o.max_collapse_length = 0.05;
@@ -585,6 +588,11 @@ TEST(Slivers, FlipsCollapsesAndMovesKeepTheChartsTheSeamAndTheUVMap) {
   EXPECT_EQ(stats.slivers_after, 0u);
   EXPECT_GT(min_angle(s), before + 5);
   EXPECT_EQ(s.uvs.size(), s.triangles.size());
+  EXPECT_EQ(s.snapped_vertices, 3u);
+  EXPECT_EQ(s.split_edges, 5u);
+  EXPECT_EQ(s.inserted_junctions, 7u);
+  EXPECT_EQ(s.same_host_triangles, 11u);
+  EXPECT_EQ(s.jump_cuts, 13u);
   for (std::size_t t = 0; t < s.triangles.size(); ++t) {
     const Triangle& f = s.triangles[t];
     const Vec3 n = (s.points[f[1]] - s.points[f[0]]).cross(s.points[f[2]] - s.points[f[0]]);
@@ -605,6 +613,74 @@ TEST(Slivers, FlipsCollapsesAndMovesKeepTheChartsTheSeamAndTheUVMap) {
     EXPECT_NEAR(s.points[a].x(), 0.5, 1e-12);
     EXPECT_NEAR(s.points[b].x(), 0.5, 1e-12);
   }
+}
+
+TEST(OntoSource, SeamlessPointsAboveARidgeMoveOntoItAndTheirFacesMatchTheSourceMap) {
+  // A roof z = -|x| (a 90-degree ridge along y) with one chart, its UVs the roof unfolded. A
+  // target strip over it whose ridge points float 0.05 above the ridge: each face's closest
+  // points bend away from its linear UVs (by about 12 texels of 1024); on the ridge they do not.
+  Mesh roof;
+  roof.part_names = {"roof"};
+  const int nx = 20, ny = 10;
+  for (int j = 0; j <= ny; ++j)
+    for (int i = 0; i <= nx; ++i) {
+      const double x = -1.0 + 2.0 * i / nx, y = double(j) / ny;
+      roof.points.emplace_back(x, y, -std::abs(x));
+      roof.uvs.emplace_back(0.5 + x / 2.0, y);  // arc length sqrt(2) |x| over the roof's 2 sqrt(2)
+    }
+  for (Index j = 0; j < ny; ++j)
+    for (Index i = 0; i < nx; ++i) {
+      const Index q[4] = {j * (nx + 1) + i, j * (nx + 1) + i + 1, (j + 1) * (nx + 1) + i + 1, (j + 1) * (nx + 1) + i};
+      roof.add_face(q, q, 4, 0, kNone);
+    }
+  const uv::SourceAtlas atlas(triangulate(roof), {});
+  ASSERT_EQ(atlas.num_charts(), 1u);
+  uv::UVSurface s;
+  for (int j = 0; j <= 2; ++j)
+    for (const double x : {-0.5, 0.0, 0.5}) s.points.emplace_back(x, 0.25 + 0.25 * j, x == 0.0 ? 0.05 : -0.5);
+  for (Index j = 0; j < 2; ++j)
+    for (Index i = 0; i < 2; ++i) {
+      const Index a = 3 * j + i, b = a + 1, c = a + 4, d = a + 3;
+      for (const Triangle& t : {Triangle{a, b, c}, Triangle{a, c, d}}) s.triangles.push_back(t);
+    }
+  for (const Triangle& t : s.triangles) {
+    std::array<Vec2, 3> uv;
+    for (int k = 0; k < 3; ++k) uv[k] = atlas.uv_at(atlas.locate(s.points[t[k]]));
+    s.uvs.push_back(uv);
+    s.chart.push_back(0);
+    s.created.push_back(0);
+  }
+  metrics::UVFidelityOptions fo;
+  fo.match_tolerance = 1e-3;
+  auto worst = [&] {
+    double e = 0;
+    for (std::size_t t = 0; t < s.triangles.size(); ++t) {
+      const Triangle& f = s.triangles[t];
+      const Vec3 n = (s.points[f[1]] - s.points[f[0]]).cross(s.points[f[2]] - s.points[f[0]]).normalized();
+      for (const double w0 : {0.1, 0.3, 0.6})
+        for (const double w1 : {0.1, 0.3}) {
+          const double w2 = 1 - w0 - w1;
+          e = std::max(e, metrics::sample_error(atlas, w0 * s.points[f[0]] + w1 * s.points[f[1]] + w2 * s.points[f[2]], n,
+                                                w0 * s.uvs[t][0] + w1 * s.uvs[t][1] + w2 * s.uvs[t][2], fo));
+        }
+    }
+    return e;
+  };
+  const double before = worst();
+  EXPECT_GT(before, 4.0);
+  uv::OntoSourceOptions oo;
+  oo.reach = 0.2;
+  oo.min_offset = 1e-4;
+  EXPECT_EQ(uv::move_onto_source(atlas, s, fo, oo), 3u);
+  for (int j = 0; j <= 2; ++j) {
+    EXPECT_NEAR(s.points[3 * j + 1].z(), 0.0, 1e-9) << "ridge point " << j;
+    EXPECT_NEAR(s.points[3 * j].z(), -0.5, 1e-12) << "points on the source stay";
+  }
+  EXPECT_LT(worst(), 0.05);
+  // A neighbour's clearance over the ridge keeps the points where they are.
+  for (int j = 0; j <= 2; ++j) s.points[3 * j + 1].z() = 0.05;
+  oo.keep_out_of = [](const Vec3& x) { return std::abs(x.x()) < 0.1; };
+  EXPECT_EQ(uv::move_onto_source(atlas, s, fo, oo), 0u);
 }
 
 TEST(Textures, SizesOfPngAndJpegAndTheMaterialsThatUseThem) {
@@ -640,8 +716,12 @@ TEST(UVTransfer, NearestOnSpotShowsBrokenFacesAndCutRemovesAlmostAll) {
   // Refined where the UVs inside a triangle strayed by more than a texel (8 texels at most
   // before, p99 0.87), then bisected where they stray by more than half a texel (p99 0.61 and
   // max 2.86 before, 0.45 and 2.14 after), and cut where the map jumps over the nostrils'
-  // grooves, narrower than a voxel, which the surface bridges (max 1.95 measured).
+  // grooves, narrower than a voxel, which the surface bridges (max 1.95 measured; 1.84 since
+  // the points off the source move onto it).
   EXPECT_LE(c["texels"]["max"].get<double>(), 2.0);
+  const auto& onto = cut["parts"][0]["uv"]["cut"]["onto_source"];
+  EXPECT_GT(onto["points_moved"].get<std::size_t>(), 100u);  // 285 measured
+  EXPECT_FALSE(onto.contains("dropped"));
   EXPECT_GT(cut["parts"][0]["uv"]["cut"]["jump_cuts"].get<std::size_t>(), 10u);
   EXPECT_LE(c["texels"]["p99"].get<double>(), 0.5);
   EXPECT_LT(c["texels"]["p50"].get<double>(), 0.25);
@@ -715,7 +795,12 @@ INSTANTIATE_TEST_SUITE_P(Data, UVCutModel,
                          // over closed gaps and the rims around blub's fins were measured as the
                          // source's surface, 47 (0.09%) and 141 (0.55%) since they are counted as
                          // created (the output is the same).
+                         // Spot quadrangulated (its quads triangulated on reading): max 2.39
+                         // texels where the 65-degree crease of the muzzle runs along a seam,
+                         // 1.77 since the points off the source move onto it; density 99.906%,
+                         // smallest angle 6.1.
                          ::testing::Values(CutBounds{"classic_uv/bob_tri.obj", 0.1, 99.9, 8.0, 0.5, 2.0, 0.0},
+                                           CutBounds{"classic_uv/spot_quadrangulated.obj", 0.01, 99.9, 5.0, 0.5, 2.0, 0.0},
                                            CutBounds{"anatomical_uv/sofa_tongue.obj", 0.5, 99.9, 12.0, 0.5, 2.0, 0.0},
                                            CutBounds{"anatomical_uv/makehuman_body_only_EXTRACTED.obj", 0.1, 99.5, 1.5, 0.5, 1e9, 0.15},
                                            CutBounds{"classic_uv/blub_control_mesh.obj", 0.3, 95.3, 2.5, 2.0, 1e9, 0.7}),

@@ -31,6 +31,32 @@ double texel_error(const Vec2& a, const Vec2& b, const Vec2& scale, bool repeats
   return d.cwiseProduct(scale).norm();
 }
 
+/// The error of a sample (see sample_error) whose host is \p h; infinite without source UVs.
+double best_match(const uv::SourceAtlas& atlas, const Vec3& p, const Vec3& n, const Vec2& uv_out, const uv::Host& h,
+                  const UVFidelityOptions& o, std::vector<Index>& near, Index* matched) {
+  const Vec2 scale(o.texture_width, o.texture_height);
+  near.clear();
+  atlas.hosts_within(p, h.distance + o.match_tolerance, near);
+  // Source faces facing the other way (the far side of a thin sheet) match only when no face
+  // that faces the same way does: a sliver's normal says little.
+  double best = std::numeric_limits<double>::infinity(), best_any = best;
+  Index best_face = kNone, best_any_face = kNone;
+  for (Index g : near) {
+    if (!atlas.has_uv(g)) continue;
+    const Triangle& gt = atlas.triangles()[g];
+    uv::Host on;
+    on.triangle = g;
+    closest_point_on_triangle(p, atlas.points()[gt[0]], atlas.points()[gt[1]], atlas.points()[gt[2]], &on.barycentric);
+    const double e = texel_error(uv_out, atlas.uv_at(on), scale, o.texture_repeats);
+    if (e < best_any) best_any = e, best_any_face = g;
+    if (atlas.normal(g).dot(n) >= -0.5 && e < best) best = e, best_face = g;
+  }
+  if (!std::isfinite(best)) best = best_any, best_face = best_any_face;
+  if (matched) *matched = best_face;
+  if (!std::isfinite(best) && atlas.has_uv(h.triangle)) best = texel_error(uv_out, atlas.uv_at(h), scale, o.texture_repeats);
+  return best;
+}
+
 double percentile(std::vector<float>& sorted, double q) {
   if (sorted.empty()) return 0.0;
   const double pos = q * (sorted.size() - 1);
@@ -77,6 +103,12 @@ nlohmann::json summary_json(const UVErrorSummary& s) {
 }
 
 }  // namespace
+
+double sample_error(const uv::SourceAtlas& atlas, const Vec3& p, const Vec3& n, const Vec2& uv, const UVFidelityOptions& o) {
+  thread_local std::vector<Index> near;
+  const double e = best_match(atlas, p, n, uv, atlas.locate(p, n), o, near, nullptr);
+  return std::isfinite(e) ? e : std::numeric_limits<double>::quiet_NaN();
+}
 
 UVFidelity measure_uv_fidelity(const uv::SourceAtlas& atlas, const uv::UVSurface& s, const UVFidelityOptions& o) {
   const std::size_t nt = s.triangles.size();
@@ -134,25 +166,9 @@ UVFidelity measure_uv_fidelity(const uv::SourceAtlas& atlas, const uv::UVSurface
             ++host_density_count;
           }
         }
-        near.clear();
-        atlas.hosts_within(p, h.distance + o.match_tolerance, near);
-        // Source faces facing the other way (the far side of a thin sheet) match only when no
-        // face that faces the same way does: a sliver's normal says little.
-        double best = std::numeric_limits<double>::infinity(), best_any = best;
-        Index best_face = kNone, best_any_face = kNone;
-        for (Index g : near) {
-          if (!atlas.has_uv(g)) continue;
-          const Triangle& gt = atlas.triangles()[g];
-          uv::Host on;
-          on.triangle = g;
-          closest_point_on_triangle(p, atlas.points()[gt[0]], atlas.points()[gt[1]], atlas.points()[gt[2]], &on.barycentric);
-          const double e = texel_error(uv_out, atlas.uv_at(on), scale, o.texture_repeats);
-          if (e < best_any) best_any = e, best_any_face = g;
-          if (atlas.normal(g).dot(n) >= -0.5 && e < best) best = e, best_face = g;
-        }
-        if (!std::isfinite(best)) best = best_any, best_face = best_any_face;
+        Index best_face = kNone;
+        double best = best_match(atlas, p, n, uv_out, h, o, near, &best_face);
         if (&w == &bary[0]) centroid_match = best_face;
-        if (!std::isfinite(best) && atlas.has_uv(h.triangle)) best = texel_error(uv_out, atlas.uv_at(h), scale, o.texture_repeats);
         if (!std::isfinite(best)) {
           ++r.samples_without_source_uv;
           continue;

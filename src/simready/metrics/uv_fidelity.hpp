@@ -83,6 +83,11 @@ struct UVFidelity {
   std::vector<FaceFidelity> faces;  ///< per face of the surface measured (not kept by merge)
 };
 
+/// The error (texels) of one sample as measure_uv_fidelity counts it: the output UV \p uv at
+/// point \p p of a face with unit normal \p n against the best-matching source face near p.
+/// NaN where the source there has no UVs.
+double sample_error(const uv::SourceAtlas& atlas, const Vec3& p, const Vec3& n, const Vec2& uv, const UVFidelityOptions& options);
+
 /// \pre surface.uvs, .created have one entry per triangle
 UVFidelity measure_uv_fidelity(const uv::SourceAtlas& atlas, const uv::UVSurface& surface, const UVFidelityOptions& options);
 

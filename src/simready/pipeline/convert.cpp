@@ -15,6 +15,7 @@
 #include "simready/remesh/sizing.hpp"
 #include "simready/sdf/level_set.hpp"
 #include "simready/tet/tetgen_check.hpp"
+#include "simready/uv/onto_source.hpp"
 #include "simready/uv/slivers.hpp"
 #include "simready/uv/transfer.hpp"
 #include "simready/metrics/uv_fidelity.hpp"
@@ -1036,6 +1037,33 @@ void transfer_part_uvs(Part& part, uv::TransferMode mode, const Mesh& tri, const
             if (auto bisected = bisect_uv_strays(part, atlas, s, *measured, fo, kBisectTolerance * options.uv_tolerance,
                                                  to.min_edge_length, options, tetgen_seconds, j["cut"]))
               measured = std::move(bisected);
+            // Points off the source onto it, where that lowers the error around them; kept only
+            // when the surface still verifies.
+            uv::UVSurface unpolished = s;
+            uv::OntoSourceOptions oo;
+            oo.reach = 0.5 * voxel;
+            oo.min_offset = 0.02 * voxel;
+            if (part.contact_tree) {
+              const TriangleBVH* contact = part.contact_tree.get();
+              const double clearance = options.clearance >= 0 ? options.clearance : voxel;
+              oo.keep_out_of = [contact, clearance](const Vec3& x) { return contact->closest_point(x, clearance).triangle != kNone; };
+            }
+            if (const std::size_t moved = uv::move_onto_source(atlas, s, fo, oo); moved > 0) {
+              const nlohmann::json quality = part.report["quality"], verification = part.report["verification"];
+              part.result = {s.points, s.triangles};
+              nlohmann::json& record = j["cut"]["onto_source"];
+              record["points_moved"] = moved;
+              if (verify_part(part, options.run_tetgen, tetgen_seconds)) {
+                measured = metrics::measure_uv_fidelity(atlas, s, fo);
+              } else {
+                record["dropped"] = "not simulation ready (" + part.failures.front() + ")";
+                s = std::move(unpolished);
+                part.result = {s.points, s.triangles};
+                part.report["quality"] = quality;
+                part.report["verification"] = verification;
+                part.failures.clear();
+              }
+            }
           }
         } catch (const std::invalid_argument& e) {
           unremeshed_why = std::string("not remeshed along the seams (") + e.what() + ")";

@@ -363,6 +363,7 @@ class Cleaner {
     out.split_edges = s_.split_edges;
     out.inserted_junctions = s_.inserted_junctions;
     out.same_host_triangles = s_.same_host_triangles;
+    out.jump_cuts = s_.jump_cuts;
     for (std::size_t t = 0; t < s_.triangles.size(); ++t) {
       if (deleted_[t]) continue;
       Triangle f = s_.triangles[t];
