@@ -996,6 +996,35 @@ void transfer_part_uvs(Part& part, uv::TransferMode mode, const Mesh& tri, const
   }
   uv::UVSurface s;
   std::optional<metrics::UVFidelity> measured;  // s's fidelity, when the refinement measured it
+  // The last touch of a cut that verified: its points off the source move onto it where that
+  // lowers the error around them, kept only when the surface still verifies.
+  auto move_onto_source = [&] {
+    uv::UVSurface unmoved = s;
+    uv::OntoSourceOptions oo;
+    oo.reach = 0.5 * voxel;
+    oo.min_offset = 0.02 * voxel;
+    if (part.contact_tree) {
+      const TriangleBVH* contact = part.contact_tree.get();
+      const double clearance = options.clearance >= 0 ? options.clearance : voxel;
+      oo.keep_out_of = [contact, clearance](const Vec3& x) { return contact->closest_point(x, clearance).triangle != kNone; };
+    }
+    const std::size_t moved = uv::move_onto_source(atlas, s, fo, oo);
+    if (moved == 0) return;
+    const nlohmann::json quality = part.report["quality"], verification = part.report["verification"];
+    part.result = {s.points, s.triangles};
+    nlohmann::json& record = j["cut"]["onto_source"];
+    record["points_moved"] = moved;
+    if (verify_part(part, options.run_tetgen, tetgen_seconds)) {
+      measured = metrics::measure_uv_fidelity(atlas, s, fo);
+      return;
+    }
+    record["dropped"] = "not simulation ready (" + part.failures.front() + ")";
+    s = std::move(unmoved);
+    part.result = {s.points, s.triangles};
+    part.report["quality"] = quality;
+    part.report["verification"] = verification;
+    part.failures.clear();
+  };
   switch (mode) {
     case uv::TransferMode::none: return;
     case uv::TransferMode::nearest: s = uv::transfer_nearest(atlas, before.points, before.triangles, to); break;
@@ -1037,33 +1066,7 @@ void transfer_part_uvs(Part& part, uv::TransferMode mode, const Mesh& tri, const
             if (auto bisected = bisect_uv_strays(part, atlas, s, *measured, fo, kBisectTolerance * options.uv_tolerance,
                                                  to.min_edge_length, options, tetgen_seconds, j["cut"]))
               measured = std::move(bisected);
-            // Points off the source onto it, where that lowers the error around them; kept only
-            // when the surface still verifies.
-            uv::UVSurface unpolished = s;
-            uv::OntoSourceOptions oo;
-            oo.reach = 0.5 * voxel;
-            oo.min_offset = 0.02 * voxel;
-            if (part.contact_tree) {
-              const TriangleBVH* contact = part.contact_tree.get();
-              const double clearance = options.clearance >= 0 ? options.clearance : voxel;
-              oo.keep_out_of = [contact, clearance](const Vec3& x) { return contact->closest_point(x, clearance).triangle != kNone; };
-            }
-            if (const std::size_t moved = uv::move_onto_source(atlas, s, fo, oo); moved > 0) {
-              const nlohmann::json quality = part.report["quality"], verification = part.report["verification"];
-              part.result = {s.points, s.triangles};
-              nlohmann::json& record = j["cut"]["onto_source"];
-              record["points_moved"] = moved;
-              if (verify_part(part, options.run_tetgen, tetgen_seconds)) {
-                measured = metrics::measure_uv_fidelity(atlas, s, fo);
-              } else {
-                record["dropped"] = "not simulation ready (" + part.failures.front() + ")";
-                s = std::move(unpolished);
-                part.result = {s.points, s.triangles};
-                part.report["quality"] = quality;
-                part.report["verification"] = verification;
-                part.failures.clear();
-              }
-            }
+            move_onto_source();
           }
         } catch (const std::invalid_argument& e) {
           unremeshed_why = std::string("not remeshed along the seams (") + e.what() + ")";
@@ -1088,6 +1091,7 @@ void transfer_part_uvs(Part& part, uv::TransferMode mode, const Mesh& tri, const
         if (!island_better) {
           part.warnings.push_back(fmt::format("UV cut: {}; kept {}", why, variant));
           measured = std::move(cut_fidelity);
+          move_onto_source();
           return;
         }
         part.warnings.push_back(fmt::format("UV cut: {}; island labelling on the stage 1 surface left fewer broken faces "
