@@ -127,7 +127,6 @@ UVFidelity measure_uv_fidelity(const uv::SourceAtlas& atlas, const uv::UVSurface
     random_count[t] = static_cast<int>(std::floor(want));
     carry = want - random_count[t];
   }
-  const Vec2 scale(o.texture_width, o.texture_height);
   std::vector<FaceResult> results(nt);
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, nt, 64), [&](const tbb::blocked_range<std::size_t>& range) {
     std::vector<Index> near;
