@@ -310,6 +310,11 @@ struct RemeshSetup {
   bool curvature_limited = false;
 };
 
+/// The gap a part keeps from its neighbours: --clearance, by default one voxel of the part.
+double part_clearance(const Part& part, const ConvertOptions& options) {
+  return options.clearance >= 0 ? options.clearance : part.voxel_size;
+}
+
 /// The remeshing set-up of a part. \p scale multiplies the edge length everywhere, \p
 /// contact_scale the edge length next to other parts. The functions refer to \p part and \p
 /// options, which must outlive them.
@@ -327,7 +332,7 @@ RemeshSetup remesh_setup(Part& part, const ConvertOptions& options, double scale
   const TriangleBVH* source = part.source_tree.get();
   const Part* pp = &part;
   const ConvertOptions* op = &options;
-  const double clearance = options.clearance >= 0 ? options.clearance : part.voxel_size;
+  const double clearance = part_clearance(part, options);
   // Projection: onto the source where it is the surface the isosurface approximates, else onto
   // the isosurface. Trusted: within 2 voxels (marching cubes rounds sharp and thin features by up
   // to about one), facing the same way within 60 degrees (the source was oriented consistently,
@@ -1005,7 +1010,7 @@ void transfer_part_uvs(Part& part, uv::TransferMode mode, const Mesh& tri, const
     oo.min_offset = 0.02 * voxel;
     if (part.contact_tree) {
       const TriangleBVH* contact = part.contact_tree.get();
-      const double clearance = options.clearance >= 0 ? options.clearance : voxel;
+      const double clearance = part_clearance(part, options);
       oo.keep_out_of = [contact, clearance](const Vec3& x) { return contact->closest_point(x, clearance).triangle != kNone; };
     }
     const std::size_t moved = uv::move_onto_source(atlas, s, fo, oo);
@@ -1329,7 +1334,6 @@ ConvertResult convert(const Mesh& source, const ConvertOptions& options) {
     if (!p->absorbed && std::find(order.begin(), order.end(), p.get()) == order.end()) order.push_back(p.get());
   std::size_t subtractions = 0, resamplings = 0;
   if (options.merge == MergeMode::none) {
-    auto clearance_of = [&](const Part& part) { return options.clearance >= 0 ? options.clearance : part.voxel_size; };
     // The subtractions (i loses j), and where an earlier part is needed in other voxels for the
     // last time. A large part next to many small ones of one voxel size (makehuman's joints
     // inside its body) is resampled once for all of them, not once for each: parts of one voxel
@@ -1339,7 +1343,7 @@ ConvertResult convert(const Mesh& source, const ConvertOptions& options) {
     for (std::size_t i = 1; i < order.size(); ++i)
       for (std::size_t j = 0; j < i; ++j) {
         const Part &part = *order[i], &earlier = *order[j];
-        const double margin = clearance_of(part) + options.band_voxels * std::max(part.voxel_size, earlier.voxel_size);
+        const double margin = part_clearance(part, options) + options.band_voxels * std::max(part.voxel_size, earlier.voxel_size);
         if (!boxes_overlap(part.bbox, earlier.bbox, margin)) continue;
         steps.emplace_back(i, j);
         if (earlier.voxel_size != part.voxel_size) last_use[{j, part.voxel_size}] = steps.size() - 1;
@@ -1355,7 +1359,7 @@ ConvertResult convert(const Mesh& source, const ConvertOptions& options) {
       if (volume < 0) volume = part.volume_before_disjoint = part.level_set.enclosed_volume();
       const double before = volume;
       if (earlier.voxel_size == part.voxel_size) {
-        sdf::csg_difference(part.level_set, earlier.level_set, clearance_of(part));
+        sdf::csg_difference(part.level_set, earlier.level_set, part_clearance(part, options));
       } else {
         const std::pair<std::size_t, double> key{j, part.voxel_size};
         auto it = in_other_voxels.find(key);
@@ -1363,7 +1367,7 @@ ConvertResult convert(const Mesh& source, const ConvertOptions& options) {
           it = in_other_voxels.emplace(key, sdf::resampled(earlier.level_set, part.level_set)).first;
           ++resamplings;
         }
-        sdf::csg_difference(part.level_set, it->second, clearance_of(part));
+        sdf::csg_difference(part.level_set, it->second, part_clearance(part, options));
         if (last_use.at(key) == k) in_other_voxels.erase(it);
       }
       volume = part.level_set.enclosed_volume();
