@@ -1,12 +1,19 @@
 // Our remesher (simready::remesh, Botsch & Kobbelt 2004 with Dunyach 2013 sizing) against CGAL 5.5
 // Polygon_mesh_processing::isotropic_remeshing on the same inputs, target length and iteration
 // count. Both project onto the input surface (CGAL through its AABB tree, ours through
-// ReferenceSurface, a TriangleBVH), both single-threaded. Counters: output triangles, smallest angle and the
-// share of angles >= 25 degrees (the TetGen-readiness bar).
+// ReferenceSurface, a TriangleBVH), both single-threaded. Counters: output triangles, smallest angle, the
+// share of angles >= 25 degrees (the TetGen-readiness bar) and the largest distance from the output to the
+// input (dist_max_pct: % of the bbox diagonal; rsd_max: over the input's mean edge length).
+//
+// The femur and makehuman body cases remesh the clean source itself, with no voxels in between: they
+// show how close an isotropic remesh of that density can come to those sources at all (issue 3 asks
+// for 0.1% of the diagonal and RSD 0.10 after stage 1).
 #include "simready/io/read_mesh.hpp"
 #include "simready/mesh/topology.hpp"
 #include "simready/mesh/triangulate.hpp"
+#include "simready/mesh/triangle_bvh.hpp"
 #include "simready/mesh/weld.hpp"
+#include "simready/metrics/surface_distance.hpp"
 #include "simready/remesh/remesh.hpp"
 #include "../tests/shapes.hpp"
 
@@ -67,9 +74,18 @@ Quality quality(const std::vector<Vec3>& points, const std::vector<Triangle>& tr
 }
 
 void report(benchmark::State& state, const std::vector<Vec3>& points, const std::vector<Triangle>& triangles,
-            std::size_t input_triangles, double length) {
+            const TriangleSurface& input, double length) {
   const Quality q = quality(points, triangles);
-  state.counters["in_triangles"] = static_cast<double>(input_triangles);
+  const simready::TriangleBVH out_tree(points, triangles), in_tree(input.points, input.triangles);
+  simready::BoundingBox box;
+  for (const Vec3& p : input.points) box.extend(p);
+  const double diagonal = box.diagonal().norm();
+  const simready::metrics::SurfaceDistance d =
+      simready::metrics::surface_distance(points, triangles, out_tree, input.points, input.triangles, in_tree, diagonal,
+                                          mean_edge_length(input), diagonal);
+  state.counters["dist_max_pct"] = 100.0 * d.result_to_source.all.max / diagonal;
+  state.counters["rsd_max"] = d.result_to_source.all.max / mean_edge_length(input);
+  state.counters["in_triangles"] = static_cast<double>(input.triangles.size());
   state.counters["triangles"] = static_cast<double>(triangles.size());
   state.counters["min_angle"] = q.min_angle;
   state.counters["pct_ge_25"] = q.pct_ge_25;
@@ -87,7 +103,7 @@ bool load(const std::string& which, TriangleSurface& s, std::string& error) {
     error = "model not found: " + path + " (set SIMREADY_DATA_DIR)";
     return false;
   }
-  simready::Mesh mesh = simready::triangulate(simready::io::read_obj(path));
+  simready::Mesh mesh = simready::triangulate(simready::io::read_mesh(path));
   simready::weld_points(mesh);
   s.points = mesh.points;
   s.triangles = simready::mesh_triangles(mesh);
@@ -113,7 +129,7 @@ void BM_Ours(benchmark::State& state, const std::string& which, double factor) {
     out = simready::remesh(in, o);
     benchmark::DoNotOptimize(out.points.data());
   }
-  report(state, out.points, out.triangles, in.triangles.size(), L);
+  report(state, out.points, out.triangles, in, L);
 }
 
 void BM_CGAL(benchmark::State& state, const std::string& which, double factor) {
@@ -150,7 +166,7 @@ void BM_CGAL(benchmark::State& state, const std::string& which, double factor) {
     }
     state.ResumeTiming();
   }
-  report(state, points, triangles, in.triangles.size(), L);
+  report(state, points, triangles, in, L);
 }
 
 void BM_OursAnalyticSphere(benchmark::State& state) {
@@ -166,7 +182,7 @@ void BM_OursAnalyticSphere(benchmark::State& state) {
     out = simready::remesh(in, o, &stats);
     benchmark::DoNotOptimize(out.points.data());
   }
-  report(state, out.points, out.triangles, in.triangles.size(), L);
+  report(state, out.points, out.triangles, in, L);
   state.counters["splits"] = static_cast<double>(stats.splits);
   state.counters["collapses"] = static_cast<double>(stats.collapses);
   state.counters["flips"] = static_cast<double>(stats.flips);
@@ -181,5 +197,18 @@ BENCHMARK_CAPTURE(BM_Ours, icosphere50k_double_length, std::string("icosphere50k
 BENCHMARK_CAPTURE(BM_CGAL, icosphere50k_double_length, std::string("icosphere50k"), 2.0)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_Ours, spot_half_length, std::string("classic_uv/spot_triangulated.obj"), 0.5)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_CGAL, spot_half_length, std::string("classic_uv/spot_triangulated.obj"), 0.5)->Unit(benchmark::kMillisecond);
+
+// Clean sources remeshed directly, at their own mean edge length and at about the density of
+// simready's stage 1 output at --resolution 256 (femur 13.9k, body 46k triangles).
+BENCHMARK_CAPTURE(BM_Ours, femur, std::string("anatomical_nouv/cgal_femur.off"), 1.0)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_CGAL, femur, std::string("anatomical_nouv/cgal_femur.off"), 1.0)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Ours, femur_0_76_length, std::string("anatomical_nouv/cgal_femur.off"), 0.76)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_CGAL, femur_0_76_length, std::string("anatomical_nouv/cgal_femur.off"), 0.76)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Ours, femur_half_length, std::string("anatomical_nouv/cgal_femur.off"), 0.5)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_CGAL, femur_half_length, std::string("anatomical_nouv/cgal_femur.off"), 0.5)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Ours, body, std::string("anatomical_uv/makehuman_body_only_EXTRACTED.obj"), 1.0)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_CGAL, body, std::string("anatomical_uv/makehuman_body_only_EXTRACTED.obj"), 1.0)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Ours, body_0_7_length, std::string("anatomical_uv/makehuman_body_only_EXTRACTED.obj"), 0.7)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_CGAL, body_0_7_length, std::string("anatomical_uv/makehuman_body_only_EXTRACTED.obj"), 0.7)->Unit(benchmark::kMillisecond);
 
 BENCHMARK_MAIN();
