@@ -578,6 +578,7 @@ TEST(Slivers, FlipsCollapsesAndMovesKeepTheChartsTheSeamAndTheUVMap) {
   const double before = min_angle(s);
   // The cut's counters pass through (the report's second pass reads them after the clean-up).
   s.snapped_vertices = 3, s.split_edges = 5, s.inserted_junctions = 7, s.same_host_triangles = 11, s.jump_cuts = 13;
+  s.folding_snaps = 17, s.intersecting_pairs = 19;
   uv::SliverOptions o;
   o.seam_uv_tolerance = 1e-3;
   o.max_collapse_length = 0.05;
@@ -593,6 +594,8 @@ TEST(Slivers, FlipsCollapsesAndMovesKeepTheChartsTheSeamAndTheUVMap) {
   EXPECT_EQ(s.inserted_junctions, 7u);
   EXPECT_EQ(s.same_host_triangles, 11u);
   EXPECT_EQ(s.jump_cuts, 13u);
+  EXPECT_EQ(s.folding_snaps, 17u);
+  EXPECT_EQ(s.intersecting_pairs, 19u);
   for (std::size_t t = 0; t < s.triangles.size(); ++t) {
     const Triangle& f = s.triangles[t];
     const Vec3 n = (s.points[f[1]] - s.points[f[0]]).cross(s.points[f[2]] - s.points[f[0]]);
@@ -758,6 +761,28 @@ TEST(UVTransfer, BisectionStopsWhereSmallerTrianglesDoNotHelp) {
   EXPECT_TRUE(cut["total"]["simulation_ready"].get<bool>());
 }
 
+// sofa_man's remeshed cut met itself in 3 pairs of triangles, all made by the needle clean-up of
+// the second cut pushing a triangle through a sheet a quarter voxel away; the cut was then kept
+// unremeshed, with its slivers (51 flipped faces, 95.04% of the faces with density in [0.5, 2]).
+// Cut again avoiding its own intersections, the remeshed cut verifies.
+TEST(UVTransfer, ACutThatMeetsItselfIsCutAgainAvoidingItsOwnIntersections) {
+  SIMREADY_REQUIRE_MODEL(path, "broken_uv/sofa_man.obj");
+  const nlohmann::json r = convert_uv(path, "cut");
+  EXPECT_TRUE(r["total"]["simulation_ready"].get<bool>());
+  const auto& cut = r["parts"][0]["uv"]["cut"];
+  ASSERT_TRUE(cut.contains("avoiding_intersections")) << cut.dump();
+  const auto& again = cut["avoiding_intersections"];
+  EXPECT_GT(again["intersecting_pairs"].get<std::size_t>(), 0u);
+  EXPECT_TRUE(again["verified"].get<bool>()) << again.dump();
+  EXPECT_TRUE(cut["remeshed"].get<bool>());
+  EXPECT_EQ(cut["intersecting_pairs"].get<std::size_t>(), 0u);
+  EXPECT_EQ(cut["second_pass"]["intersecting_pairs"].get<std::size_t>(), 0u);
+  // Measured: 2 broken faces (3 unremeshed), 95.87% with density in [0.5, 2] (95.04%).
+  const auto& t = transferred(r);
+  EXPECT_LE(t["broken_faces"].get<std::size_t>(), 3u);
+  EXPECT_GT(t["density_ratio"]["inside_percent"].get<double>(), 95.5);
+}
+
 /// Model, bound on broken faces (%), bound on faces with density in [0.5, 2] (%), smallest angle,
 /// bounds on the p99 and the largest error (texels) and on flipped faces (%).
 struct CutBounds {
@@ -830,19 +855,22 @@ TEST(UVTransfer, MakehumanWithHelpersComesOutDisjointWithItsSkinMapped) {
     EXPECT_GT(t["density_ratio"]["inside_percent"].get<double>(), 99.0);
   }
   EXPECT_TRUE(found_body);
-  // The hair's cut meets itself (thin cards, whose walls the snaps push through each other): it
-  // is cut again with the points there kept in place, which leaves fewer broken faces than
-  // island labelling would (measured: 2196 against 3107). Where island labelling is the better
-  // one (the skirt, the tights), it is kept instead. The skirt's remesh along the seams does not
-  // verify, its unremeshed cut does: compared with island labelling the same way (859 against
-  // 713 broken faces).
-  std::size_t kept_in_place = 0, compared_unremeshed = 0;
+  // Where a cut meets itself, it is first cut again avoiding its own intersections (folding
+  // snaps, needle collapses through a close sheet): the body (7 pairs at first) and the genital
+  // helper (23) then verify remeshed; the skirt (3) too, but island labelling leaves fewer broken
+  // faces there (713 against 838), so it takes that. The hair's cut still meets itself (thin
+  // cards, whose walls the snaps push through each other): it is cut again with the points there
+  // kept in place, which leaves fewer broken faces than island labelling would (measured: 2196
+  // against 3107). Every variant kept is compared with island labelling the same way.
+  std::size_t kept_in_place = 0, compared = 0, cut_again = 0;
   for (const auto& p : r["parts"]) {
     if (!p["uv"].contains("cut")) continue;
     const auto& cut = p["uv"]["cut"];
     const bool in_place_record = cut.contains("kept_in_place");
-    if (!in_place_record && !cut.contains("kept_unremeshed")) continue;
-    const auto& k = in_place_record ? cut["kept_in_place"] : cut["kept_unremeshed"];
+    const bool again_record = cut.contains("avoiding_intersections") && cut["avoiding_intersections"]["verified"].get<bool>();
+    if (again_record) ++cut_again;
+    if (!in_place_record && !again_record && !cut.contains("kept_unremeshed")) continue;
+    const auto& k = in_place_record ? cut["kept_in_place"] : again_record ? cut["avoiding_intersections"] : cut["kept_unremeshed"];
     const auto& fidelity = p["uv"]["fidelity"];
     const std::size_t broken = fidelity["transferred"]["broken_faces"].get<std::size_t>();
     const std::size_t all_broken = broken + fidelity["created_surface"]["broken_faces"].get<std::size_t>();
@@ -853,31 +881,38 @@ TEST(UVTransfer, MakehumanWithHelpersComesOutDisjointWithItsSkinMapped) {
     // variant's count lies between the figures' transferred and all broken faces.
     const std::size_t kept = island ? by_island : by_cut;
     EXPECT_LE(broken, kept) << p["name"];
-    // A kept cut's points off the source then move onto it, which only lowers the errors (the
-    // body: 51 broken faces before, 50 after).
+    // A kept cut's points off the source then move onto it, and a cut made again is refined
+    // first, which both only lower the errors (the body: 36 broken faces compared, 22 in the end).
     const bool moved = !island && cut.contains("onto_source") && !cut["onto_source"].contains("dropped");
-    if (!moved) EXPECT_LE(kept, all_broken) << p["name"];
+    if (!moved && !again_record) EXPECT_LE(kept, all_broken) << p["name"];
     if (p["name"] == "body") {
+      EXPECT_TRUE(again_record);
+      EXPECT_FALSE(island);
+      EXPECT_TRUE(cut["remeshed"].get<bool>());
       EXPECT_TRUE(moved);
-      EXPECT_GT(cut["onto_source"]["points_moved"].get<std::size_t>(), 100u);  // 202 measured
+      EXPECT_GT(cut["onto_source"]["points_moved"].get<std::size_t>(), 100u);
+      EXPECT_LT(broken, 40u);  // 22 measured; 50 when its cut was kept unremeshed
     }
     EXPECT_LE(kept, island ? by_cut : by_island) << p["name"];
     if (in_place_record && !island) ++kept_in_place;
-    if (!in_place_record) ++compared_unremeshed;
+    ++compared;
     if (p["name"] == "helper-hair") {
       EXPECT_TRUE(in_place_record);
       EXPECT_FALSE(island);
       EXPECT_LT(by_cut, by_island);
     }
     if (p["name"] == "helper-skirt") {
-      EXPECT_FALSE(in_place_record);
+      EXPECT_TRUE(again_record);
       EXPECT_TRUE(island);
+      EXPECT_FALSE(cut["remeshed"].get<bool>());
     }
   }
-  EXPECT_GE(compared_unremeshed, 2u);  // the skirt and the body
-  EXPECT_GE(kept_in_place, 2u);  // the hair and the genital helper
-  // All parts: 3.55% broken (3.68% before the unremeshed cut was compared with island
-  // labelling, 4.98% with island labelling wherever the cut met itself), most of it on the hair
+  EXPECT_GE(cut_again, 3u);  // the body, the genital helper and the skirt
+  EXPECT_GE(compared, 4u);
+  EXPECT_GE(kept_in_place, 1u);  // the hair
+  // All parts: 3.80% broken (3551 faces; 3565 before the cut was made again avoiding its own
+  // intersections, 3.68% before the unremeshed cut was compared with island labelling, 4.98%
+  // with island labelling wherever the cut met itself), most of it on the hair
   // and the skirt (thin sheets) and on the tights (a sub-voxel layer once the body is taken
   // out). The acceptance's 0% is not met; this bounds the current state.
   EXPECT_LT(transferred(r)["broken_faces_percent"].get<double>(), 4.0);

@@ -1036,52 +1036,28 @@ void transfer_part_uvs(Part& part, uv::TransferMode mode, const Mesh& tri, const
     case uv::TransferMode::island: s = uv::transfer_island(atlas, before.points, before.triangles, to); break;
     case uv::TransferMode::cut: {
       uv::UVSurface cut = uv::cut_along_seams(atlas, before.points, before.triangles, to);
-      j["cut"] = {{"split_edges", cut.split_edges},
-                  {"jump_cuts", cut.jump_cuts},
-                  {"snapped_vertices", cut.snapped_vertices},
-                  {"inserted_junctions", cut.inserted_junctions},
-                  {"seam_edges", cut.seam_edges.size()},
-                  {"triangles", cut.triangles.size()}};
+      auto cut_counters = [](const uv::UVSurface& c) {
+        return nlohmann::json{{"split_edges", c.split_edges},
+                              {"jump_cuts", c.jump_cuts},
+                              {"snapped_vertices", c.snapped_vertices},
+                              {"folding_snaps", c.folding_snaps},
+                              {"intersecting_pairs", c.intersecting_pairs},
+                              {"inserted_junctions", c.inserted_junctions}};
+      };
+      j["cut"] = cut_counters(cut);
+      j["cut"]["seam_edges"] = cut.seam_edges.size();
+      j["cut"]["triangles"] = cut.triangles.size();
       bool done = false;
+      bool island_taken = false;  // the cut made again lost to island labelling
       std::string unremeshed_why;  // why the cut was not remeshed, when it was tried
-      if (part.remeshed) {
-        // Remesh with the seams hard, at the part's own sizing, projecting as stage 1 did (onto
-        // the source where it is trusted, else onto the isosurface).
-        try {
-          // A second cut on the remeshed surface: the vertices the remesh added take their
-          // own charts, and the few triangles that now straddle a seam are split again.
-          uv::SliverStats slivers;
-          done = remesh_cut(part, atlas, cut, to, so, options, false, tetgen_seconds, &s, &slivers);
-          j["cut"]["second_pass"] = {{"split_edges", s.split_edges},
-                                     {"jump_cuts", s.jump_cuts},
-                                     {"snapped_vertices", s.snapped_vertices},
-                                     {"inserted_junctions", s.inserted_junctions},
-                                     {"slivers", {{"under_degrees", so.min_angle_degrees},
-                                                  {"before", slivers.slivers_before},
-                                                  {"after", slivers.slivers_after},
-                                                  {"flips", slivers.flips},
-                                                  {"collapses", slivers.collapses},
-                                                  {"seam_collapses", slivers.seam_collapses},
-                                                  {"moves", slivers.moves}}}};
-          if (!done)
-            unremeshed_why = "the surface remeshed along the seams was not simulation ready (" + part.failures.front() + ")";
-          else {
-            measured = refine_uv_cut(part, atlas, s, to, so, fo, options, tetgen_seconds, j["cut"]);
-            if (!measured) measured = metrics::measure_uv_fidelity(atlas, s, fo);
-            if (auto bisected = bisect_uv_strays(part, atlas, s, *measured, fo, kBisectTolerance * options.uv_tolerance,
-                                                 to.min_edge_length, options, tetgen_seconds, j["cut"]))
-              measured = std::move(bisected);
-            move_onto_source();
-          }
-        } catch (const std::invalid_argument& e) {
-          unremeshed_why = std::string("not remeshed along the seams (") + e.what() + ")";
-        }
-      }
-      j["cut"]["remeshed"] = done;
-      // A fallback cut (unremeshed, or in place) keeps the cut's slivers along the seams, which
-      // may serve worse than island labelling does on the stage 1 surface: the one with fewer
-      // broken faces (then fewer flipped ones) is kept, and both counts go into \p record.
-      auto keep_island_if_better = [&](nlohmann::json& record, const std::string& why, const std::string& variant) {
+      // A fallback cut (unremeshed, in place, or cut again avoiding its own intersections) keeps
+      // slivers along the seams, or meets a thin sheet, and may serve worse than island labelling
+      // does on the stage 1 surface: the one with fewer broken faces (then fewer flipped ones) is
+      // kept, and both counts go into \p record. A kept cut's points then move onto the source
+      // unless \p refined_later (the refinements follow, then the move). \return whether island
+      // labelling was taken.
+      auto keep_island_if_better = [&](nlohmann::json& record, const std::string& why, const std::string& variant,
+                                       bool refined_later = false) {
         metrics::UVFidelity cut_fidelity = metrics::measure_uv_fidelity(atlas, s, fo);
         uv::UVSurface island = uv::transfer_island(atlas, before.points, before.triangles, to);
         metrics::UVFidelity by_island = metrics::measure_uv_fidelity(atlas, island, fo);
@@ -1096,8 +1072,8 @@ void transfer_part_uvs(Part& part, uv::TransferMode mode, const Mesh& tri, const
         if (!island_better) {
           part.warnings.push_back(fmt::format("UV cut: {}; kept {}", why, variant));
           measured = std::move(cut_fidelity);
-          move_onto_source();
-          return;
+          if (!refined_later) move_onto_source();
+          return false;
         }
         part.warnings.push_back(fmt::format("UV cut: {}; island labelling on the stage 1 surface left fewer broken faces "
                                             "({} against {}) than {}",
@@ -1107,7 +1083,77 @@ void transfer_part_uvs(Part& part, uv::TransferMode mode, const Mesh& tri, const
         measured = std::move(by_island);
         part.result = before;
         verify_part(part, options.run_tetgen, tetgen_seconds);
+        return true;
       };
+      if (part.remeshed) {
+        // Remesh with the seams hard, at the part's own sizing, projecting as stage 1 did (onto
+        // the source where it is trusted, else onto the isosurface).
+        try {
+          // A second cut on the remeshed surface: the vertices the remesh added take their
+          // own charts, and the few triangles that now straddle a seam are split again.
+          uv::SliverStats slivers;
+          done = remesh_cut(part, atlas, cut, to, so, options, false, tetgen_seconds, &s, &slivers);
+          if (!done && cut.folding_snaps + s.folding_snaps + cut.intersecting_pairs + s.intersecting_pairs > 0) {
+            // The cut's own moves (snaps where seams converge, the needle clean-up next to a
+            // close sheet) may have pushed triangles through each other: cut and remesh again
+            // avoiding that (TransferOptions::avoid_intersections); kept when it verifies.
+            const std::string first_failure = part.failures.front();
+            uv::TransferOptions careful = to;
+            careful.avoid_intersections = true;
+            uv::UVSurface careful_cut = uv::cut_along_seams(atlas, before.points, before.triangles, careful), careful_s;
+            uv::SliverStats careful_slivers;
+            nlohmann::json record = {{"first_failure", first_failure},
+                                     {"folding_snaps", cut.folding_snaps + s.folding_snaps},
+                                     {"intersecting_pairs", cut.intersecting_pairs + s.intersecting_pairs}};
+            if (remesh_cut(part, atlas, careful_cut, careful, so, options, false, tetgen_seconds, &careful_s, &careful_slivers)) {
+              done = true;
+              to = careful;
+              cut = std::move(careful_cut);
+              s = std::move(careful_s);
+              slivers = careful_slivers;
+              j["cut"] = cut_counters(cut);
+              j["cut"]["seam_edges"] = cut.seam_edges.size();
+              j["cut"]["triangles"] = cut.triangles.size();
+              record["verified"] = true;
+              j["cut"]["avoiding_intersections"] = std::move(record);
+              island_taken = keep_island_if_better(j["cut"]["avoiding_intersections"],
+                                                   "the first cut surface was not simulation ready (" + first_failure + ")",
+                                                   "the cut made again avoiding its own intersections", true);
+            } else {
+              record["verified"] = false;
+              record["failure"] = part.failures.empty() ? std::string() : part.failures.front();
+              part.failures = {first_failure};
+              j["cut"]["avoiding_intersections"] = std::move(record);
+            }
+          }
+          j["cut"]["second_pass"] = {{"split_edges", s.split_edges},
+                                     {"jump_cuts", s.jump_cuts},
+                                     {"snapped_vertices", s.snapped_vertices},
+                                     {"folding_snaps", s.folding_snaps},
+                                     {"intersecting_pairs", s.intersecting_pairs},
+                                     {"inserted_junctions", s.inserted_junctions},
+                                     {"slivers", {{"under_degrees", so.min_angle_degrees},
+                                                  {"before", slivers.slivers_before},
+                                                  {"after", slivers.slivers_after},
+                                                  {"flips", slivers.flips},
+                                                  {"collapses", slivers.collapses},
+                                                  {"seam_collapses", slivers.seam_collapses},
+                                                  {"moves", slivers.moves}}}};
+          if (!done)
+            unremeshed_why = "the surface remeshed along the seams was not simulation ready (" + part.failures.front() + ")";
+          else if (!island_taken) {
+            measured = refine_uv_cut(part, atlas, s, to, so, fo, options, tetgen_seconds, j["cut"]);
+            if (!measured) measured = metrics::measure_uv_fidelity(atlas, s, fo);
+            if (auto bisected = bisect_uv_strays(part, atlas, s, *measured, fo, kBisectTolerance * options.uv_tolerance,
+                                                 to.min_edge_length, options, tetgen_seconds, j["cut"]))
+              measured = std::move(bisected);
+            move_onto_source();
+          }
+        } catch (const std::invalid_argument& e) {
+          unremeshed_why = std::string("not remeshed along the seams (") + e.what() + ")";
+        }
+      }
+      j["cut"]["remeshed"] = done && !island_taken;
       std::string failure, in_place_failure;  // why the unremeshed cut, and the cut in place, did not verify
       if (!done) {
         s = std::move(cut);

@@ -364,6 +364,8 @@ class Cleaner {
     out.inserted_junctions = s_.inserted_junctions;
     out.same_host_triangles = s_.same_host_triangles;
     out.jump_cuts = s_.jump_cuts;
+    out.folding_snaps = s_.folding_snaps;
+    out.intersecting_pairs = s_.intersecting_pairs;
     for (std::size_t t = 0; t < s_.triangles.size(); ++t) {
       if (deleted_[t]) continue;
       Triangle f = s_.triangles[t];

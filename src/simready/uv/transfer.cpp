@@ -1,3 +1,4 @@
+#include "simready/mesh/intersections.hpp"
 #include "simready/uv/transfer.hpp"
 
 #include "simready/error.hpp"
@@ -668,6 +669,31 @@ UVSurface cut_along_seams(const SourceAtlas& atlas, const std::vector<Vec3>& poi
     const std::size_t points_before = P.size();
     std::vector<char> moved(P.size(), 0);
     std::size_t changes = 0;
+    // The triangles at every point, for the fold test of the snaps.
+    std::vector<Index> around_start(P.size() + 1, 0), around;
+    for (const Triangle& t : T)
+      for (Index v : t) ++around_start[v + 1];
+    for (std::size_t v = 0; v < P.size(); ++v) around_start[v + 1] += around_start[v];
+    around.resize(around_start.back());
+    {
+      std::vector<Index> fill(around_start.begin(), around_start.end() - 1);
+      for (Index f = 0; f < T.size(); ++f)
+        for (Index v : T[f]) around[fill[v]++] = f;
+    }
+    // Whether moving v to x keeps every triangle at v facing within 60 degrees of where it faced
+    // (see avoid_intersections; makehuman's body at resolution 512 got a tangle of 873
+    // intersecting pairs at one junction of seams from its folding snaps).
+    auto snap_keeps_triangles = [&](Index v, const Vec3& x) {
+      for (Index k = around_start[v]; k < around_start[v + 1]; ++k) {
+        const Triangle& t = T[around[k]];
+        const Vec3 before = (P[t[1]] - P[t[0]]).cross(P[t[2]] - P[t[0]]);
+        auto at = [&](int i) -> const Vec3& { return t[i] == v ? x : P[t[i]]; };
+        const Vec3 after = (at(1) - at(0)).cross(at(2) - at(0));
+        if (before.squaredNorm() == 0) continue;  // no facing to keep
+        if (!(before.dot(after) > 0.5 * before.norm() * after.norm())) return false;
+      }
+      return true;
+    };
     for (std::size_t i = 0; i < edges.size(); ++i) {
       Decision& d = decision[i];
       if (d.kind != Decision::snap_a && d.kind != Decision::snap_b) continue;
@@ -676,6 +702,17 @@ UVSurface cut_along_seams(const SourceAtlas& atlas, const std::vector<Vec3>& poi
       if (moved[v] || moved[other]) {
         d.kind = Decision::keep;
         continue;
+      }
+      if (!d.in_place && d.at != P[v] && !snap_keeps_triangles(v, d.at)) {
+        ++s.folding_snaps;
+        if (options.avoid_intersections) {
+          // Take the seam where the point is instead, as for a point that may not move.
+          if (d.jump) {
+            d.at = P[v];
+          } else {
+            d.in_place = true;
+          }
+        }
       }
       if (d.jump) {
         P[v] = d.at;
@@ -841,7 +878,29 @@ UVSurface cut_along_seams(const SourceAtlas& atlas, const std::vector<Vec3>& poi
     std::vector<char> frozen(P.size(), 0);
     if (options.keep_positions_at)
       parallel_for(P.size(), [&](std::size_t v) { frozen[v] = options.keep_positions_at(P[v]) ? 1 : 0; });
+    std::vector<Vec3> P_before;
+    std::vector<Triangle> T_before;
+    std::vector<Labels> label_before;
+    if (options.avoid_intersections) P_before = P, T_before = T, label_before = label;
     remove_needles(P, T, label, frozen, 5.0, min_len);
+    auto pairs = intersecting_triangle_pairs(P, T);
+    for (int again = 0; options.avoid_intersections && !pairs.empty() && again < 3; ++again) {
+      // Again from the cut before the clean-up, with every point around the triangles that met kept.
+      for (const auto& pair : pairs)
+        for (Index t : {pair.first, pair.second}) {
+          BoundingBox box;
+          for (Index q : T[t]) box.extend(P[q]);
+          const double margin = (box.max - box.min).norm();
+          box.min -= Vec3::Constant(margin);
+          box.max += Vec3::Constant(margin);
+          for (Index v = 0; v < P_before.size(); ++v)
+            if ((P_before[v].array() >= box.min.array()).all() && (P_before[v].array() <= box.max.array()).all()) frozen[v] = 1;
+        }
+      P = P_before, T = T_before, label = label_before;
+      remove_needles(P, T, label, frozen, 5.0, min_len);
+      pairs = intersecting_triangle_pairs(P, T);
+    }
+    s.intersecting_pairs = pairs.size();
   }
   // Every triangle takes a chart its corners share (the centroid's when it is one of them).
   s.points = std::move(P);

@@ -76,6 +76,16 @@ struct TransferOptions {
   /// in the planes of its own triangles, so it meets itself nowhere the input does not: for a
   /// thin shell whose walls the snaps pushed through each other. Empty: every point may move.
   std::function<bool(const Vec3&)> keep_positions_at;
+  /// cut: keep the cut surface free of the intersections its own moves make. A snap that would
+  /// turn a triangle at the point by more than 60 degrees takes the seam where the point is
+  /// instead, as for a point that may not move (where seams converge, rounds of splits leave
+  /// triangles smaller than a snap's move, and a blind snap folds them through each other); and
+  /// where the needle clean-up pushed a triangle through another (a sheet closer than a voxel),
+  /// it is done again with the points around them kept (up to three times). Off by default:
+  /// the later stages mend most of these, and the cut's figures depend on every snap; the
+  /// pipeline cuts again with it on when a cut surface does not verify and the cut counted
+  /// folding snaps or intersecting pairs.
+  bool avoid_intersections = false;
 };
 
 /// A target surface with UVs.
@@ -95,6 +105,11 @@ struct UVSurface {
   std::size_t inserted_junctions = 0; ///< cut: triangles split at their centroid (seam junctions)
   std::size_t same_host_triangles = 0;  ///< interpolated from one host by the slit rule
   std::size_t jump_cuts = 0;  ///< cut: splits and snaps where the map jumps inside one chart
+  /// cut: snaps that turned (or, with avoid_intersections, would have turned) a triangle at the
+  /// point by more than 60 degrees.
+  std::size_t folding_snaps = 0;
+  /// cut: pairs of its triangles that intersect each other at the end of the cut.
+  std::size_t intersecting_pairs = 0;
   bool has_uv(std::size_t t) const { return !std::isnan(uvs[t][0].x()); }
 };
 
