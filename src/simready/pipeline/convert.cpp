@@ -525,6 +525,20 @@ bool verify_part(Part& part, bool run_tetgen, double* tetgen_seconds) {
   return part.failures.empty();
 }
 
+/// A verified part's surface and the figures verify_part wrote for it, to take back a later
+/// attempt that does not verify.
+struct VerifiedPart {
+  sdf::TriangleSoup result;
+  nlohmann::json quality, verification;
+};
+VerifiedPart save_verified(Part& part) { return {part.result, part.report["quality"], part.report["verification"]}; }
+void restore_verified(Part& part, VerifiedPart saved) {
+  part.result = std::move(saved.result);
+  part.report["quality"] = std::move(saved.quality);
+  part.report["verification"] = std::move(saved.verification);
+  part.failures.clear();
+}
+
 /// Texels per UV unit for a part: --texture-size when given, else the size of the diffuse texture
 /// of the part's material when it can be read, else that of --texture, else 1024.
 std::array<double, 2> texture_size(const Part& part, const ConvertOptions& options, const Mesh& source,
@@ -643,13 +657,10 @@ std::optional<metrics::UVFidelity> refine_uv_cut(Part& part, const uv::SourceAtl
   bool softened = false;  // this round's lengths were moved halfway back to fit the budget
   for (int round = 0; round < 2 && std::any_of(wanted.begin(), wanted.end(), [](double w) { return w > 0; }); ++round) {
     const std::vector<double> sizing = part.sizing;
-    const nlohmann::json quality = part.report["quality"], verification = part.report["verification"];
+    const VerifiedPart verified = save_verified(part);  // s's surface
     auto take_back = [&] {  // the part as it was before this round: s, verified
       part.sizing = sizing;
-      part.result = {s.points, s.triangles};
-      part.report["quality"] = quality;
-      part.report["verification"] = verification;
-      part.failures.clear();
+      restore_verified(part, verified);
     };
     lower_sizing(part, wanted, options);
     std::string dropped;
@@ -894,7 +905,7 @@ std::optional<metrics::UVFidelity> bisect_uv_strays(Part& part, const uv::Source
     report["bisected_uv"] = std::move(r);
     return std::nullopt;
   }
-  const nlohmann::json quality = part.report["quality"], verification = part.report["verification"];
+  VerifiedPart verified = save_verified(part);  // s's surface
   part.result = {next.points, next.triangles};
   // Only faces that were not broken are split: a half that is broken now took a bad UV at its
   // new vertex. (The other faces' figures move too, by their samples alone.)
@@ -909,10 +920,7 @@ std::optional<metrics::UVFidelity> bisect_uv_strays(Part& part, const uv::Source
   // The cheap check first: verifying runs TetGen.
   if (broken_split_area > 0.005 * split_area || !verify_part(part, options.run_tetgen, tetgen_seconds)) {
     r["dropped"] = part.failures.empty() ? "broken halves" : "not simulation ready (" + part.failures.front() + ")";
-    part.result = {s.points, s.triangles};
-    part.report["quality"] = quality;
-    part.report["verification"] = verification;
-    part.failures.clear();
+    restore_verified(part, std::move(verified));
     report["bisected_uv"] = std::move(r);
     return std::nullopt;
   }
@@ -1015,7 +1023,7 @@ void transfer_part_uvs(Part& part, uv::TransferMode mode, const Mesh& tri, const
     }
     const std::size_t moved = uv::move_onto_source(atlas, s, fo, oo);
     if (moved == 0) return;
-    const nlohmann::json quality = part.report["quality"], verification = part.report["verification"];
+    VerifiedPart verified = save_verified(part);  // the unmoved surface
     part.result = {s.points, s.triangles};
     nlohmann::json& record = j["cut"]["onto_source"];
     record["points_moved"] = moved;
@@ -1025,10 +1033,7 @@ void transfer_part_uvs(Part& part, uv::TransferMode mode, const Mesh& tri, const
     }
     record["dropped"] = "not simulation ready (" + part.failures.front() + ")";
     s = std::move(unmoved);
-    part.result = {s.points, s.triangles};
-    part.report["quality"] = quality;
-    part.report["verification"] = verification;
-    part.failures.clear();
+    restore_verified(part, std::move(verified));
   };
   switch (mode) {
     case uv::TransferMode::none: return;
