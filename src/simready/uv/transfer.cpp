@@ -1,7 +1,7 @@
-#include "simready/mesh/intersections.hpp"
 #include "simready/uv/transfer.hpp"
 
 #include "simready/error.hpp"
+#include "simready/mesh/intersections.hpp"
 #include "simready/mesh/triangle_bvh.hpp"
 #include "simready/remesh/halfedge_mesh.hpp"
 
@@ -669,21 +669,23 @@ UVSurface cut_along_seams(const SourceAtlas& atlas, const std::vector<Vec3>& poi
     const std::size_t points_before = P.size();
     std::vector<char> moved(P.size(), 0);
     std::size_t changes = 0;
-    // The triangles at every point, for the fold test of the snaps.
-    std::vector<Index> around_start(P.size() + 1, 0), around;
-    for (const Triangle& t : T)
-      for (Index v : t) ++around_start[v + 1];
-    for (std::size_t v = 0; v < P.size(); ++v) around_start[v + 1] += around_start[v];
-    around.resize(around_start.back());
-    {
+    // The triangles at every point, for the fold test of the snaps (built at the round's first snap).
+    std::vector<Index> around_start, around;
+    auto build_around = [&] {
+      around_start.assign(P.size() + 1, 0);
+      for (const Triangle& t : T)
+        for (Index v : t) ++around_start[v + 1];
+      for (std::size_t v = 0; v < P.size(); ++v) around_start[v + 1] += around_start[v];
+      around.resize(around_start.back());
       std::vector<Index> fill(around_start.begin(), around_start.end() - 1);
       for (Index f = 0; f < T.size(); ++f)
         for (Index v : T[f]) around[fill[v]++] = f;
-    }
+    };
     // Whether moving v to x keeps every triangle at v facing within 60 degrees of where it faced
     // (see avoid_intersections; makehuman's body at resolution 512 got a tangle of 873
     // intersecting pairs at one junction of seams from its folding snaps).
     auto snap_keeps_triangles = [&](Index v, const Vec3& x) {
+      if (around_start.empty()) build_around();
       for (Index k = around_start[v]; k < around_start[v + 1]; ++k) {
         const Triangle& t = T[around[k]];
         const Vec3 before = (P[t[1]] - P[t[0]]).cross(P[t[2]] - P[t[0]]);
