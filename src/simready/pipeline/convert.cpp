@@ -1041,6 +1041,7 @@ void transfer_part_uvs(Part& part, uv::TransferMode mode, const Mesh& tri, const
     case uv::TransferMode::island: s = uv::transfer_island(atlas, before.points, before.triangles, to); break;
     case uv::TransferMode::cut: {
       uv::UVSurface cut = uv::cut_along_seams(atlas, before.points, before.triangles, to);
+      // What a cut did (the first one with its seams and triangles; the second pass without).
       auto cut_counters = [](const uv::UVSurface& c) {
         return nlohmann::json{{"split_edges", c.split_edges},
                               {"jump_cuts", c.jump_cuts},
@@ -1049,9 +1050,13 @@ void transfer_part_uvs(Part& part, uv::TransferMode mode, const Mesh& tri, const
                               {"intersecting_pairs", c.intersecting_pairs},
                               {"inserted_junctions", c.inserted_junctions}};
       };
-      j["cut"] = cut_counters(cut);
-      j["cut"]["seam_edges"] = cut.seam_edges.size();
-      j["cut"]["triangles"] = cut.triangles.size();
+      auto first_cut_report = [&](const uv::UVSurface& c) {
+        nlohmann::json r = cut_counters(c);
+        r["seam_edges"] = c.seam_edges.size();
+        r["triangles"] = c.triangles.size();
+        return r;
+      };
+      j["cut"] = first_cut_report(cut);
       bool done = false;
       bool island_taken = false;  // the cut made again lost to island labelling
       std::string unremeshed_why;  // why the cut was not remeshed, when it was tried
@@ -1116,9 +1121,7 @@ void transfer_part_uvs(Part& part, uv::TransferMode mode, const Mesh& tri, const
               cut = std::move(careful_cut);
               s = std::move(careful_s);
               slivers = careful_slivers;
-              j["cut"] = cut_counters(cut);
-              j["cut"]["seam_edges"] = cut.seam_edges.size();
-              j["cut"]["triangles"] = cut.triangles.size();
+              j["cut"] = first_cut_report(cut);
               record["verified"] = true;
               j["cut"]["avoiding_intersections"] = std::move(record);
               island_taken = keep_island_if_better(j["cut"]["avoiding_intersections"],
@@ -1131,19 +1134,14 @@ void transfer_part_uvs(Part& part, uv::TransferMode mode, const Mesh& tri, const
               j["cut"]["avoiding_intersections"] = std::move(record);
             }
           }
-          j["cut"]["second_pass"] = {{"split_edges", s.split_edges},
-                                     {"jump_cuts", s.jump_cuts},
-                                     {"snapped_vertices", s.snapped_vertices},
-                                     {"folding_snaps", s.folding_snaps},
-                                     {"intersecting_pairs", s.intersecting_pairs},
-                                     {"inserted_junctions", s.inserted_junctions},
-                                     {"slivers", {{"under_degrees", so.min_angle_degrees},
-                                                  {"before", slivers.slivers_before},
-                                                  {"after", slivers.slivers_after},
-                                                  {"flips", slivers.flips},
-                                                  {"collapses", slivers.collapses},
-                                                  {"seam_collapses", slivers.seam_collapses},
-                                                  {"moves", slivers.moves}}}};
+          j["cut"]["second_pass"] = cut_counters(s);
+          j["cut"]["second_pass"]["slivers"] = {{"under_degrees", so.min_angle_degrees},
+                                                {"before", slivers.slivers_before},
+                                                {"after", slivers.slivers_after},
+                                                {"flips", slivers.flips},
+                                                {"collapses", slivers.collapses},
+                                                {"seam_collapses", slivers.seam_collapses},
+                                                {"moves", slivers.moves}};
           if (!done)
             unremeshed_why = "the surface remeshed along the seams was not simulation ready (" + part.failures.front() + ")";
           else if (!island_taken) {
