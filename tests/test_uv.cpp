@@ -366,6 +366,93 @@ TEST(SourceAtlas, CutSeparatesTheSidesOfAGapInsideOneChart) {
   EXPECT_NEAR(seam_length, 0.8, 1e-3);
 }
 
+TEST(SourceAtlas, CutSplitsAnEdgeFromASeamOverAStripBorderedByOneChartOnBothSides) {
+  // A sheet in z = 0 over x in [-1, 1], y in [0, 1.5]. Chart S: the strip x in [-0.07, -0.01],
+  // y < 1, its own island. Chart A: all the rest, one U-shaped island whose map puts the strip's
+  // left border at u = 0.40 and its right border at u = 0.60 (the top, y > 1, stretches between
+  // them). A target vertex on the left seam is labelled {A, S}; the target edge from it to the
+  // right, over the strip, has A at both ends and at its middle, yet A's map jumps across the
+  // strip by 0.2 (205 texels). Unless the cut tests that edge for a jump too, the triangles on it
+  // interpolate between A's two legs (the sofa raptor's midline, 28 texels).
+  const std::vector<double> xs = [] {
+    std::vector<double> x;
+    for (int i = 0; i <= 10; ++i) x.push_back(-1 + 0.093 * i);   // to -0.07
+    for (int i = 0; i <= 10; ++i) x.push_back(-0.01 + 0.101 * i);  // from -0.01
+    return x;
+  }();
+  const std::vector<double> ys = {0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1, 1.1, 1.2, 1.3, 1.4, 1.5};
+  auto u_of_a = [](double x) {
+    return x <= -0.07 ? 0.05 + 0.35 * (x + 1) / 0.93 : x >= -0.01 ? 0.6 + 0.35 * (x + 0.01) / 1.01 : 0.4 + 0.2 * (x + 0.07) / 0.06;
+  };
+  Mesh m;
+  m.part_names = {"sheet with a strip"};
+  const Index columns = static_cast<Index>(xs.size());
+  for (double y : ys)
+    for (double x : xs) {
+      m.points.emplace_back(x, y, 0);
+      m.uvs.emplace_back(u_of_a(x), 0.05 + 0.4 * y);
+    }
+  for (Index j = 0; j + 1 < ys.size(); ++j)
+    for (Index i = 0; i + 1 < columns; ++i) {
+      const Index q[4] = {j * columns + i, j * columns + i + 1, (j + 1) * columns + i + 1, (j + 1) * columns + i};
+      Index uv[4] = {q[0], q[1], q[2], q[3]};
+      if (i == 10 && ys[j] < 1)  // the strip: its own UVs
+        for (int k = 0; k < 4; ++k) {
+          uv[k] = static_cast<Index>(m.uvs.size());
+          m.uvs.emplace_back(0.45 + 0.1 * (m.points[q[k]].x() + 0.07) / 0.06, 0.7 + 0.25 * m.points[q[k]].y());
+        }
+      m.add_face(q, uv, 4, 0, kNone);
+    }
+  const uv::SourceAtlas atlas(triangulate(m), {});
+  ASSERT_EQ(atlas.num_charts(), 2u);
+  // The target: 8 x 4 quads over x in [-0.87, 0.73], y in [0.1, 0.9], a column of vertices on
+  // the left seam (x = -0.07): the edges from it to the right leave the strip at 0.3 of their
+  // length (nearer, a split would leave a sliver; the snap ratio is 0.2).
+  std::vector<Vec3> points;
+  std::vector<Triangle> triangles;
+  for (int j = 0; j <= 4; ++j)
+    for (int i = 0; i <= 8; ++i) points.emplace_back(-0.87 + 0.2 * i, 0.1 + 0.2 * j, 0.0);
+  for (int j = 0; j < 4; ++j)
+    for (int i = 0; i < 8; ++i) {
+      const Index a = Index(j * 9 + i), b = a + 1, c = a + 10, d = a + 9;
+      triangles.push_back({a, b, c});
+      triangles.push_back({a, c, d});
+    }
+  if (atlas.normal(atlas.locate(Vec3(-0.5, 0.5, 0)).triangle).z() < 0)
+    for (Triangle& t : triangles) std::swap(t[1], t[2]);
+  metrics::UVFidelityOptions fo;
+  fo.texture_width = fo.texture_height = 1024;
+  fo.match_tolerance = 1e-3;
+  uv::TransferOptions o;
+  o.created_distance = 0.5;
+  o.min_edge_length = 1e-3;
+  o.jump = 2.0 / 1024;
+  const uv::UVSurface blind = uv::cut_along_seams(atlas, points, triangles, o);
+  const metrics::UVFidelity smeared = metrics::measure_uv_fidelity(atlas, blind, fo);
+  EXPECT_GE(smeared.transferred.broken_faces, 1u);
+  EXPECT_GT(smeared.transferred.max, 100.0);
+
+  o.seam_end_jump = 16.0 / 1024;
+  const uv::UVSurface cut = uv::cut_along_seams(atlas, points, triangles, o);
+  const metrics::UVFidelity f = metrics::measure_uv_fidelity(atlas, cut, fo);
+  EXPECT_EQ(f.transferred.broken_faces, 0u);
+  EXPECT_LT(f.transferred.max, 2.0);
+  EXPECT_EQ(f.transferred.flipped_faces, 0u);
+  // The strip under the target (0.06 x 0.8) is carried by triangles of S, the rest by A's.
+  const Index chart_s = atlas.chart(atlas.locate(Vec3(-0.04, 0.5, 0)).triangle);
+  double area_s = 0;
+  for (std::size_t t = 0; t < cut.triangles.size(); ++t) {
+    const Triangle& tri = cut.triangles[t];
+    const double area = 0.5 * (cut.points[tri[1]] - cut.points[tri[0]]).cross(cut.points[tri[2]] - cut.points[tri[0]]).norm();
+    const double x = (cut.points[tri[0]].x() + cut.points[tri[1]].x() + cut.points[tri[2]].x()) / 3;
+    if (cut.chart[t] == chart_s) {
+      area_s += area;
+      EXPECT_TRUE(x > -0.07 && x < -0.01) << "a triangle of S at x = " << x;
+    }
+  }
+  EXPECT_NEAR(area_s, 0.048, 1e-4);
+}
+
 TEST(SourceAtlas, SurfaceOverAClosedGapOrFarFromTheSourceIsCreated) {
   // Two parallel cylinders (radius 0.5, axes along y at x = +-0.51): a gap 0.02 wide between
   // them, narrower than a voxel, which stage 1 closes by a bridge. The bridge's closest source is
@@ -820,6 +907,10 @@ INSTANTIATE_TEST_SUITE_P(Data, UVCutModel,
                          // over closed gaps and the rims around blub's fins were measured as the
                          // source's surface, 47 (0.09%) and 141 (0.55%) since they are counted as
                          // created (the output is the same).
+                         // Smallest angles since the cut splits edges from a seam over a strip:
+                         // body 0.50 and blub 2.49, in clusters of points 0.01-0.06 voxel apart
+                         // where three charts meet (the second cut's, which the sliver clean-up
+                         // may not collapse); their place moved with the first cut's splits.
                          // Spot quadrangulated (its quads triangulated on reading): max 2.39
                          // texels where the 65-degree crease of the muzzle runs along a seam,
                          // 1.77 since the points off the source move onto it; density 99.906%,
@@ -827,8 +918,8 @@ INSTANTIATE_TEST_SUITE_P(Data, UVCutModel,
                          ::testing::Values(CutBounds{"classic_uv/bob_tri.obj", 0.1, 99.9, 8.0, 0.5, 2.0, 0.0},
                                            CutBounds{"classic_uv/spot_quadrangulated.obj", 0.01, 99.9, 5.0, 0.5, 2.0, 0.0},
                                            CutBounds{"anatomical_uv/sofa_tongue.obj", 0.5, 99.9, 12.0, 0.5, 2.0, 0.0},
-                                           CutBounds{"anatomical_uv/makehuman_body_only_EXTRACTED.obj", 0.1, 99.5, 1.5, 0.5, 1e9, 0.15},
-                                           CutBounds{"classic_uv/blub_control_mesh.obj", 0.3, 95.3, 2.5, 2.0, 1e9, 0.7}),
+                                           CutBounds{"anatomical_uv/makehuman_body_only_EXTRACTED.obj", 0.1, 99.5, 0.4, 0.5, 1e9, 0.15},
+                                           CutBounds{"classic_uv/blub_control_mesh.obj", 0.3, 95.3, 2.0, 2.0, 1e9, 0.7}),
                          [](const auto& info) { return ::simready::test::test_name_from_path(info.param.path); });
 
 TEST(UVTransfer, MakehumanWithHelpersComesOutDisjointWithItsSkinMapped) {

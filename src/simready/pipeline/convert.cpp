@@ -971,6 +971,8 @@ void transfer_part_uvs(Part& part, uv::TransferMode mode, const Mesh& tri, const
   // Jumps of the closest-point map inside a chart: cut where the sides disagree by more than
   // --uv-jump texels.
   to.jump = options.uv_jump_texels > 0 ? options.uv_jump_texels / std::max(texels[0], texels[1]) : 0.0;
+  // At an edge's end on a seam, only a jump well beyond the bends of a chart's border.
+  to.seam_end_jump = 8 * to.jump;
   // The slivers of the cut: a needle's tiny edge (under a quarter voxel) collapses, a seam vertex
   // only where the seam moves by under a quarter texel.
   uv::SliverOptions so;

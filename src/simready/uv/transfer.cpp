@@ -532,7 +532,7 @@ UVSurface cut_along_seams(const SourceAtlas& atlas, const std::vector<Vec3>& poi
   // more than the jump tolerance, a bisection finds the parameter where the host changes side
   // (the side whose bracket end's map predicts the UV there better). \return the parameter, or
   // a negative value when the map is continuous.
-  auto find_jump = [&](Index a, Index b, Index c, const Vec3& n) -> double {
+  auto find_jump = [&](Index a, Index b, Index c, const Vec3& n, double tolerance) -> double {
     constexpr double kInset = 0.05;
     const Vec3 &pa = P[a], &pb = P[b];
     double lo = on_jump[a] ? kInset : 0.0, hi = on_jump[b] ? 1.0 - kInset : 1.0;
@@ -541,8 +541,8 @@ UVSurface cut_along_seams(const SourceAtlas& atlas, const std::vector<Vec3>& poi
     if (!h_lo.found() || !h_hi.found() || atlas.chart(h_lo.triangle) != c || atlas.chart(h_hi.triangle) != c) return -1;
     if (h_lo.triangle == h_hi.triangle) return -1;
     const Vec2 uv_lo = atlas.uv_at(h_lo), uv_hi = atlas.uv_at(h_hi);
-    if ((atlas.uv_extended(h_lo.triangle, h_hi.point) - uv_hi).norm() <= jump ||
-        (atlas.uv_extended(h_hi.triangle, h_lo.point) - uv_lo).norm() <= jump)
+    if ((atlas.uv_extended(h_lo.triangle, h_hi.point) - uv_hi).norm() <= tolerance ||
+        (atlas.uv_extended(h_hi.triangle, h_lo.point) - uv_lo).norm() <= tolerance)
       return -1;
     const double len = (pb - pa).norm();
     for (int it = 0, steps = bisection_steps(len, min_len); it < steps; ++it) {
@@ -611,19 +611,62 @@ UVSurface cut_along_seams(const SourceAtlas& atlas, const std::vector<Vec3>& poi
           return;
         }
         // Inside one chart the closest-point map may still jump: between the two sides of a thin
-        // sheet, or of a gap that stage 1 closed (toes, lips). The jump is cut like a seam.
-        if (jump <= 0 || la.size() != 1 || lb.size() != 1 || (on_jump[e.a] && on_jump[e.b])) return;
-        const double t = find_jump(e.a, e.b, la.front(), n);
+        // sheet, or of a gap that stage 1 closed (toes, lips). The jump is cut like a seam. So is
+        // one where an end lies on a seam (TransferOptions::seam_end_jump): a chart that borders a
+        // narrow strip of another on both sides gives the two ends of an edge over the strip the
+        // same charts, but the shared chart's map jumps across the strip.
+        const bool seam_end = la.size() > 1 || lb.size() > 1;
+        const double tolerance = seam_end ? options.seam_end_jump : jump;
+        if (jump <= 0 || tolerance <= 0 || (on_jump[e.a] && on_jump[e.b])) return;
+        const double t = find_jump(e.a, e.b, c, n, tolerance);
         if (t < 0) return;
+        if (seam_end) {
+          // The strip: from an end on a seam the edge runs first through another of that end's
+          // charts. It is split where it leaves that chart (the end stays: it carries its seam),
+          // so that the strip gets triangles of its own, unless that leaves a sliver.
+          for (const bool from_a : {true, false}) {
+            const Labels& l = from_a ? la : lb;
+            if (l.size() < 2) continue;
+            const Vec3 &p0 = from_a ? pa : pb, &p1 = from_a ? pb : pa;
+            constexpr double kInset = 0.05;
+            const Index c_in = chart_at(p0 + kInset * (p1 - p0), n);
+            if (c_in == c || c_in == kNone || !std::binary_search(l.begin(), l.end(), c_in)) continue;
+            double lo = kInset, hi = 1;
+            Index c_hi = c;
+            for (int it = 0, steps = bisection_steps(len, min_len); it < steps; ++it) {
+              const double u = 0.5 * (lo + hi);
+              const Index cu = chart_at(p0 + u * (p1 - p0), n);
+              if (cu == c_in) {
+                lo = u;
+              } else {
+                hi = u;
+                c_hi = cu;
+              }
+            }
+            const double u = 0.5 * (lo + hi);
+            if (u < options.snap_ratio) continue;  // a sliver
+            d.at = p0 + u * (p1 - p0);
+            d.labels = make_labels(c_in, c_hi);
+            const Labels& other = from_a ? lb : la;
+            const Index other_end = from_a ? e.b : e.a;
+            if (u > 1 - options.snap_ratio && other.size() == 1 && may_move(other_end)) {
+              d.kind = from_a ? Decision::snap_b : Decision::snap_a;
+            } else {
+              d.kind = Decision::split;
+            }
+            return;
+          }
+        }
         d.at = pa + t * (pb - pa);
-        d.labels = la;
+        d.labels = {c};
         d.jump = true;
+        // An end on a seam stays where it is (its other charts are there).
         if (t < options.snap_ratio) {
           if (!on_jump[e.a]) d.kind = Decision::snap_a;
-          if (!may_move(e.a)) d.at = pa;
+          if (!may_move(e.a) || la.size() > 1) d.at = pa;
         } else if (t > 1 - options.snap_ratio) {
           if (!on_jump[e.b]) d.kind = Decision::snap_b;
-          if (!may_move(e.b)) d.at = pb;
+          if (!may_move(e.b) || lb.size() > 1) d.at = pb;
         } else {
           d.kind = Decision::split;
         }

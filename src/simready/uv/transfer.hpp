@@ -68,6 +68,13 @@ struct TransferOptions {
   /// the edge is cut at the jump like at a seam, and the same host primitive rule (at this
   /// tolerance, or slit_jump when smaller) gives each side its own UVs. 0 turns it off.
   double jump = 0;
+  /// cut: the jump tolerance for an edge with an end on a seam (UV units; 0: such edges are not
+  /// tested). The end's UV in the chart the edge shares is taken on that chart's border, where
+  /// the map bends at junctions and corners of the border by a few texels; but where one chart
+  /// borders a narrow strip of another on both sides (the raptor's midline, between the two
+  /// sheets of one island that its slit's extension made), an edge over the strip has the same
+  /// charts at both ends and the shared chart's map jumps across it by far more (75 texels).
+  double seam_end_jump = 0;
   /// cut: refinement rounds (each splits every edge that still crosses a seam).
   int max_rounds = 24;
   /// cut: points that must not move. A seam crossing near such a point (within snap_ratio) runs
