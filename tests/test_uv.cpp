@@ -67,6 +67,27 @@ Mesh torus_with_wrap_seams(int ring, int tube) {
   return triangulate(m);
 }
 
+/// A flat target in z = 0: \p columns x 4 squares of side 0.2 from (x0, 0.1), two triangles
+/// each, facing the way the atlas oriented the sheet under it (normal agreement picks the hosts).
+struct FlatTarget {
+  std::vector<Vec3> points;
+  std::vector<Triangle> triangles;
+};
+FlatTarget flat_target(const uv::SourceAtlas& atlas, double x0, int columns) {
+  FlatTarget g;
+  for (int j = 0; j <= 4; ++j)
+    for (int i = 0; i <= columns; ++i) g.points.emplace_back(x0 + 0.2 * i, 0.1 + 0.2 * j, 0.0);
+  for (int j = 0; j < 4; ++j)
+    for (int i = 0; i < columns; ++i) {
+      const Index a = Index(j * (columns + 1) + i), b = a + 1, c = a + columns + 2, d = a + columns + 1;
+      g.triangles.push_back({a, b, c});
+      g.triangles.push_back({a, c, d});
+    }
+  if (atlas.normal(atlas.locate(Vec3(-0.5, 0.5, 0)).triangle).z() < 0)
+    for (Triangle& t : g.triangles) std::swap(t[1], t[2]);
+  return g;
+}
+
 nlohmann::json convert_uv(const std::string& path, const std::string& mode) {
   pipeline::ConvertOptions o;
   o.uv_transfer = mode;
@@ -320,19 +341,7 @@ TEST(SourceAtlas, CutSeparatesTheSidesOfAGapInsideOneChart) {
   const uv::SourceAtlas atlas(triangulate(m), {});
   ASSERT_EQ(atlas.num_charts(), 1u);
   // The target: 9 x 4 quads over x in [-0.9, 0.9], y in [0.1, 0.9] (no vertex on x = 0).
-  std::vector<Vec3> points;
-  std::vector<Triangle> triangles;
-  for (int j = 0; j <= 4; ++j)
-    for (int i = 0; i <= 9; ++i) points.emplace_back(-0.9 + 0.2 * i, 0.1 + 0.2 * j, 0.0);
-  for (int j = 0; j < 4; ++j)
-    for (int i = 0; i < 9; ++i) {
-      const Index a = Index(j * 10 + i), b = a + 1, c = a + 11, d = a + 10;
-      triangles.push_back({a, b, c});
-      triangles.push_back({a, c, d});
-    }
-  // The target faces the way the atlas oriented the sheet (normal agreement picks the hosts).
-  if (atlas.normal(atlas.locate(Vec3(-0.5, 0.5, 0)).triangle).z() < 0)
-    for (Triangle& t : triangles) std::swap(t[1], t[2]);
+  const auto [points, triangles] = flat_target(atlas, -0.9, 9);
   metrics::UVFidelityOptions fo;
   fo.texture_width = fo.texture_height = 1024;
   fo.match_tolerance = 1e-3;
@@ -408,18 +417,7 @@ TEST(SourceAtlas, CutSplitsAnEdgeFromASeamOverAStripBorderedByOneChartOnBothSide
   // The target: 8 x 4 quads over x in [-0.87, 0.73], y in [0.1, 0.9], a column of vertices on
   // the left seam (x = -0.07): the edges from it to the right leave the strip at 0.3 of their
   // length (nearer, a split would leave a sliver; the snap ratio is 0.2).
-  std::vector<Vec3> points;
-  std::vector<Triangle> triangles;
-  for (int j = 0; j <= 4; ++j)
-    for (int i = 0; i <= 8; ++i) points.emplace_back(-0.87 + 0.2 * i, 0.1 + 0.2 * j, 0.0);
-  for (int j = 0; j < 4; ++j)
-    for (int i = 0; i < 8; ++i) {
-      const Index a = Index(j * 9 + i), b = a + 1, c = a + 10, d = a + 9;
-      triangles.push_back({a, b, c});
-      triangles.push_back({a, c, d});
-    }
-  if (atlas.normal(atlas.locate(Vec3(-0.5, 0.5, 0)).triangle).z() < 0)
-    for (Triangle& t : triangles) std::swap(t[1], t[2]);
+  const auto [points, triangles] = flat_target(atlas, -0.87, 8);
   metrics::UVFidelityOptions fo;
   fo.texture_width = fo.texture_height = 1024;
   fo.match_tolerance = 1e-3;
