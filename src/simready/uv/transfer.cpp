@@ -527,6 +527,25 @@ UVSurface cut_along_seams(const SourceAtlas& atlas, const std::vector<Vec3>& poi
   // end start a little inside the edge there.
   std::vector<char> on_jump(P.size(), 0);
   const double jump = options.jump;
+  // Bisection along p0 -> p1 (normal n) for the point where the chart leaves the labels \p in,
+  // from the parameter lo (in them) to 1: c_lo and c_hi are updated to the charts on either side
+  // as they are found. \return the parameter.
+  auto leave_labels = [&](const Vec3& p0, const Vec3& p1, const Vec3& n, double lo, const Labels& in, Index& c_lo,
+                          Index& c_hi) {
+    double hi = 1;
+    for (int it = 0, steps = bisection_steps((p1 - p0).norm(), min_len); it < steps; ++it) {
+      const double u = 0.5 * (lo + hi);
+      const Index c = chart_at(p0 + u * (p1 - p0), n);
+      if (std::binary_search(in.begin(), in.end(), c)) {
+        lo = u;
+        c_lo = c;
+      } else {
+        hi = u;
+        c_hi = c;
+      }
+    }
+    return 0.5 * (lo + hi);
+  };
   // Whether the UV map along the edge a -> b (both ends in chart c) jumps, and where: the hosts
   // near the ends each predict the other's UV by their affine map; when both predictions miss by
   // more than the jump tolerance, a bisection finds the parameter where the host changes side
@@ -631,19 +650,8 @@ UVSurface cut_along_seams(const SourceAtlas& atlas, const std::vector<Vec3>& poi
             constexpr double kInset = 0.05;
             const Index c_in = chart_at(p0 + kInset * (p1 - p0), n);
             if (c_in == c || c_in == kNone || !std::binary_search(l.begin(), l.end(), c_in)) continue;
-            double lo = kInset, hi = 1;
-            Index c_hi = c;
-            for (int it = 0, steps = bisection_steps(len, min_len); it < steps; ++it) {
-              const double u = 0.5 * (lo + hi);
-              const Index cu = chart_at(p0 + u * (p1 - p0), n);
-              if (cu == c_in) {
-                lo = u;
-              } else {
-                hi = u;
-                c_hi = cu;
-              }
-            }
-            const double u = 0.5 * (lo + hi);
+            Index c_lo = c_in, c_hi = c;
+            const double u = leave_labels(p0, p1, n, kInset, {c_in}, c_lo, c_hi);
             if (u < options.snap_ratio) continue;  // a sliver
             d.at = p0 + u * (p1 - p0);
             d.labels = make_labels(c_in, c_hi);
@@ -673,21 +681,9 @@ UVSurface cut_along_seams(const SourceAtlas& atlas, const std::vector<Vec3>& poi
         return;
       }
       // Bisection for the point where the chart leaves a's labels.
-      double lo = 0, hi = 1;
       Index c_lo = la.front(), c_hi = chart_at(pb, n);
       if (std::binary_search(la.begin(), la.end(), c_hi)) return;  // b itself reads as a's chart: ambiguous, leave it
-      for (int it = 0, steps = bisection_steps(len, min_len); it < steps; ++it) {
-        const double t = 0.5 * (lo + hi);
-        const Index c = chart_at(pa + t * (pb - pa), n);
-        if (std::binary_search(la.begin(), la.end(), c)) {
-          lo = t;
-          c_lo = c;
-        } else {
-          hi = t;
-          c_hi = c;
-        }
-      }
-      const double t = 0.5 * (lo + hi);
+      const double t = leave_labels(pa, pb, n, 0.0, la, c_lo, c_hi);
       d.at = pa + t * (pb - pa);
       d.labels = make_labels(c_lo, c_hi);
       // Near an end: move it onto the seam, or, when it is on a seam already (a junction of
