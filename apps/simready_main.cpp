@@ -484,6 +484,12 @@ int main(int argc, char** argv) {
   convert->add_option("--uv-jump", o.uv_jump_texels, "Cut: where the source's UVs jump inside one chart (the sides of "
                       "a thin sheet, a gap the voxels closed) by more than this many texels, cut there like at a seam "
                       "(default 2; 0: never)")->check(CLI::NonNegativeNumber);
+  convert->add_option("--uv-kink", o.uv_kink_texels, "Cut: where the source's UVs bend inside one chart (a crease the "
+                      "texture wraps around) so that an edge's linear UVs miss them by more than this many texels, cut "
+                      "the edge there (default 0: never)")->check(CLI::NonNegativeNumber);
+  convert->add_option("--uv-seam-chord", o.uv_seam_chord_voxels, "Cut: split an edge between two points of a seam "
+                      "whose middle lies this many voxels farther from one of its charts than from the source (a seam "
+                      "that bends away; default 0: never)")->check(CLI::NonNegativeNumber);
   convert->add_option("--uv-tolerance", o.uv_tolerance, "Cut: remesh finer where the UVs inside a triangle stray from "
                       "the source's by more than this many texels, bisect them past half of it (default 1; 0: never)")->check(CLI::NonNegativeNumber);
   convert->add_option("--report", c.report, "Write every figure as JSON");

@@ -14,9 +14,12 @@
 
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <fstream>
 #include <limits>
+#include <set>
 
 namespace fs = std::filesystem;
 using namespace simready;
@@ -86,6 +89,26 @@ FlatTarget flat_target(const uv::SourceAtlas& atlas, double x0, int columns) {
   if (atlas.normal(atlas.locate(Vec3(-0.5, 0.5, 0)).triangle).z() < 0)
     for (Triangle& t : g.triangles) std::swap(t[1], t[2]);
   return g;
+}
+
+/// A roof z = -|x| over x in [-1, 1], y in [0, 1] (a 90-degree ridge along y), 20 x 10 quads in
+/// one chart, its UVs the roof unfolded: u = 0.5 + x / 2, v = y.
+Mesh roof_with_one_chart() {
+  Mesh roof;
+  roof.part_names = {"roof"};
+  const int nx = 20, ny = 10;
+  for (int j = 0; j <= ny; ++j)
+    for (int i = 0; i <= nx; ++i) {
+      const double x = -1.0 + 2.0 * i / nx, y = double(j) / ny;
+      roof.points.emplace_back(x, y, -std::abs(x));
+      roof.uvs.emplace_back(0.5 + x / 2.0, y);  // arc length sqrt(2) |x| over the roof's 2 sqrt(2)
+    }
+  for (Index j = 0; j < ny; ++j)
+    for (Index i = 0; i < nx; ++i) {
+      const Index q[4] = {j * (nx + 1) + i, j * (nx + 1) + i + 1, (j + 1) * (nx + 1) + i + 1, (j + 1) * (nx + 1) + i};
+      roof.add_face(q, q, 4, 0, kNone);
+    }
+  return triangulate(roof);
 }
 
 nlohmann::json convert_uv(const std::string& path, const std::string& mode) {
@@ -375,6 +398,91 @@ TEST(SourceAtlas, CutSeparatesTheSidesOfAGapInsideOneChart) {
   EXPECT_NEAR(seam_length, 0.8, 1e-3);
 }
 
+TEST(SourceAtlas, CutSplitsTheTargetWhereTheMapBendsInsideOneChart) {
+  // The roof's one chart, and a flat target z = -x / 2 through its ridge, tilted against it:
+  // its points left of the ridge project onto the left face with u growing by 1/8 per unit of
+  // x, those right of it onto the right face by 3/8. The map is continuous but bends at x = 0,
+  // so a triangle over the ridge interpolates its corners' UVs wrongly inside (by 13 texels of
+  // 1024 at an edge's middle). The cut must split the target along the bend.
+  const uv::SourceAtlas atlas(roof_with_one_chart(), {});
+  ASSERT_EQ(atlas.num_charts(), 1u);
+  auto [points, triangles] = flat_target(atlas, -0.9, 9);  // no vertex on x = 0
+  for (Vec3& p : points) p.z() = -0.5 * p.x();
+  metrics::UVFidelityOptions fo;
+  fo.texture_width = fo.texture_height = 1024;
+  fo.match_tolerance = 1e-3;
+  uv::TransferOptions o;
+  o.created_distance = 2;
+  o.min_edge_length = 1e-3;
+  o.jump = 2.0 / 1024;
+  const uv::UVSurface straight = uv::cut_along_seams(atlas, points, triangles, o);
+  EXPECT_EQ(straight.kink_cuts, 0u);
+  const metrics::UVFidelity before = metrics::measure_uv_fidelity(atlas, straight, fo);
+  EXPECT_GE(before.transferred.broken_faces, 4u);
+  EXPECT_GT(before.transferred.max, 8.0);
+
+  o.kink = 1.0 / 1024;
+  const uv::UVSurface cut = uv::cut_along_seams(atlas, points, triangles, o);
+  EXPECT_GE(cut.kink_cuts, 4u);
+  EXPECT_EQ(cut.jump_cuts, 0u);  // a bend, not a jump
+  const metrics::UVFidelity f = metrics::measure_uv_fidelity(atlas, cut, fo);
+  EXPECT_EQ(f.transferred.broken_faces, 0u);
+  EXPECT_LT(f.transferred.max, 0.5);
+  EXPECT_EQ(f.transferred.flipped_faces, 0u);
+  for (const Triangle& t : cut.triangles) {
+    double lo = 1, hi = -1;
+    for (Index v : t) lo = std::min(lo, cut.points[v].x()), hi = std::max(hi, cut.points[v].x());
+    EXPECT_FALSE(lo < -1e-3 && hi > 1e-3) << "a triangle from x = " << lo << " to " << hi;
+  }
+  // The bend is no seam: the UVs stay continuous across it.
+  EXPECT_TRUE(cut.seam_edges.empty());
+}
+
+TEST(SourceAtlas, CutBringsAChordOfABendingSeamBackOntoIt) {
+  // A flat sheet in z = 0 over x in [-1, 1], y in [0, 1], two charts either side of a seam bent
+  // into a V: from (0, 0) to (0.45, 0.5) to (0, 1). An edge of the target between points on the
+  // two arms runs inside the left chart, up to 0.225 from the right one: the right chart's
+  // triangle along it would reach over the left chart's surface with the right chart's UVs.
+  Mesh m;
+  m.part_names = {"bent seam"};
+  const std::vector<Vec3> p = {{-1, 0, 0}, {0, 0, 0}, {0.45, 0.5, 0}, {0, 1, 0}, {-1, 1, 0}, {1, 0, 0}, {1, 1, 0}};
+  m.points = p;
+  for (const Vec3& x : p) m.uvs.emplace_back(0.05 + 0.2 * (x.x() + 1), 0.05 + 0.4 * x.y());  // left chart
+  for (const Vec3& x : p) m.uvs.emplace_back(0.55 + 0.2 * x.x(), 0.05 + 0.4 * x.y());        // right chart
+  const Index n = static_cast<Index>(p.size());
+  for (const std::array<Index, 3>& t : {std::array<Index, 3>{0, 1, 2}, {0, 2, 4}, {4, 2, 3}}) m.add_face(t.data(), t.data(), 3, 0, kNone);
+  for (const std::array<Index, 3>& t : {std::array<Index, 3>{1, 5, 2}, {5, 6, 2}, {6, 3, 2}}) {
+    const Index uv[3] = {t[0] + n, t[1] + n, t[2] + n};
+    m.add_face(t.data(), uv, 3, 0, kNone);
+  }
+  const uv::SourceAtlas atlas(triangulate(m), {});
+  ASSERT_EQ(atlas.num_charts(), 2u);
+  // The target: two quads either side of the chord from (0.225, 0.25) to (0.225, 0.75), whose
+  // ends lie on the seam's two arms.
+  const std::vector<Vec3> points = {{-0.5, 0.25, 0}, {0.225, 0.25, 0}, {0.225, 0.75, 0}, {-0.5, 0.75, 0}, {0.9, 0.25, 0}, {0.9, 0.75, 0}};
+  const std::vector<Triangle> triangles = {{0, 1, 2}, {0, 2, 3}, {1, 4, 5}, {1, 5, 2}};
+  uv::TransferOptions o;
+  o.created_distance = 0.5;
+  o.min_edge_length = 1e-3;
+  // How far the middle of the farthest seam edge lies from the chart it does not lie in.
+  auto worst_sag = [&](const uv::UVSurface& s) {
+    double worst = 0;
+    for (const auto& [a, b] : s.seam_edges) {
+      const Vec3 mid = 0.5 * (s.points[a] + s.points[b]);
+      for (Index c = 0; c < 2; ++c) worst = std::max(worst, (atlas.locate(mid, Vec3::Zero(), c).point - mid).norm());
+    }
+    return worst;
+  };
+  const uv::UVSurface chords = uv::cut_along_seams(atlas, points, triangles, o);
+  EXPECT_GT(worst_sag(chords), 0.02);
+  o.seam_chord = 0.005;
+  const uv::UVSurface cut = uv::cut_along_seams(atlas, points, triangles, o);
+  // Split at its middle, the chord's halves snap onto the two arms; what is left of it near the
+  // bend (0.006 measured) is a fortieth of the sag.
+  EXPECT_LT(worst_sag(cut), 0.01);
+  EXPECT_GT(cut.split_edges, chords.split_edges);
+}
+
 TEST(SourceAtlas, CutSplitsAnEdgeFromASeamOverAStripBorderedByOneChartOnBothSides) {
   // A sheet in z = 0 over x in [-1, 1], y in [0, 1.5]. Chart S: the strip x in [-0.07, -0.01],
   // y < 1, its own island. Chart A: all the rest, one U-shaped island whose map puts the strip's
@@ -630,10 +738,10 @@ TEST(UVFidelity, DensityIsJudgedAgainstTheHostsUnderTheFaceAndNotBelowTheTexel) 
   EXPECT_GT(f.faces[2].density_ratio, 8.0);
 }
 
-TEST(Slivers, FlipsCollapsesAndMovesKeepTheChartsTheSeamAndTheUVMap) {
-  // A 5 x 5 grid over the unit square in z = 0, two charts either side of the seam x = 0.5 with
-  // maps (x, y) and (x + 10, y). An inner vertex pushed next to the seam and a seam vertex slid
-  // along it next to another make needles and caps.
+/// A 5 x 5 grid over the unit square in z = 0, two charts either side of the seam x = 0.5 with
+/// maps (x, y) and (x + 10, y). An inner vertex pushed next to the seam and a seam vertex slid
+/// along it next to another make needles and caps.
+uv::UVSurface grid_with_slivers() {
   uv::UVSurface s;
   for (int j = 0; j < 5; ++j)
     for (int i = 0; i < 5; ++i) s.points.emplace_back(0.25 * i, 0.25 * j, 0.0);
@@ -651,6 +759,12 @@ TEST(Slivers, FlipsCollapsesAndMovesKeepTheChartsTheSeamAndTheUVMap) {
         s.created.push_back(0);
       }
     }
+  return s;
+}
+
+TEST(Slivers, FlipsCollapsesAndMovesKeepTheChartsTheSeamAndTheUVMap) {
+  uv::UVSurface s = grid_with_slivers();
+  auto map = [](Index chart, const Vec3& p) { return Vec2(p.x() + (chart == 1 ? 10.0 : 0.0), p.y()); };
   auto min_angle = [](const uv::UVSurface& m) {
     double worst = 180;
     for (const Triangle& t : m.triangles)
@@ -663,7 +777,7 @@ TEST(Slivers, FlipsCollapsesAndMovesKeepTheChartsTheSeamAndTheUVMap) {
   const double before = min_angle(s);
   // The cut's counters pass through (the report's second pass reads them after the clean-up).
   s.snapped_vertices = 3, s.split_edges = 5, s.inserted_junctions = 7, s.same_host_triangles = 11, s.jump_cuts = 13;
-  s.folding_snaps = 17, s.intersecting_pairs = 19;
+  s.folding_snaps = 17, s.intersecting_pairs = 19, s.kink_cuts = 23;
   uv::SliverOptions o;
   o.seam_uv_tolerance = 1e-3;
   o.max_collapse_length = 0.05;
@@ -681,6 +795,7 @@ TEST(Slivers, FlipsCollapsesAndMovesKeepTheChartsTheSeamAndTheUVMap) {
   EXPECT_EQ(s.jump_cuts, 13u);
   EXPECT_EQ(s.folding_snaps, 17u);
   EXPECT_EQ(s.intersecting_pairs, 19u);
+  EXPECT_EQ(s.kink_cuts, 23u);
   for (std::size_t t = 0; t < s.triangles.size(); ++t) {
     const Triangle& f = s.triangles[t];
     const Vec3 n = (s.points[f[1]] - s.points[f[0]]).cross(s.points[f[2]] - s.points[f[0]]);
@@ -703,25 +818,61 @@ TEST(Slivers, FlipsCollapsesAndMovesKeepTheChartsTheSeamAndTheUVMap) {
   }
 }
 
+TEST(Slivers, NoTriangleIsMadeOverTheOtherChartWhereTheSourceSeamBendsAwayFromTheCut) {
+  // The same grid, but the source's seam bulges into chart 0, to x = 0.4 at y = 0.5: the cut's
+  // seam points there lie on a chord of it, and the clean-up may not make triangles of chart 0
+  // that reach past the bulge (the sofa tongue: 400 texels off).
+  auto chart_at = [](const Vec3& x, const Vec3&) -> Index {
+    return x.x() > 0.5 - 0.1 * std::max(0.0, 1.0 - std::abs(x.y() - 0.5) / 0.4) ? 1 : 0;
+  };
+  const uv::UVSurface input = grid_with_slivers();
+  std::set<std::array<Vec3, 3>, bool (*)(const std::array<Vec3, 3>&, const std::array<Vec3, 3>&)> kept(
+      [](const std::array<Vec3, 3>& a, const std::array<Vec3, 3>& b) {
+        return std::lexicographical_compare(a.begin(), a.end(), b.begin(), b.end(), [](const Vec3& x, const Vec3& y) {
+          return std::lexicographical_compare(x.data(), x.data() + 3, y.data(), y.data() + 3);
+        });
+      });
+  auto corners = [](const uv::UVSurface& m, const Triangle& t) {
+    return std::array<Vec3, 3>{m.points[t[0]], m.points[t[1]], m.points[t[2]]};
+  };
+  for (const Triangle& t : input.triangles) kept.insert(corners(input, t));
+  uv::SliverOptions o;
+  o.seam_uv_tolerance = 1e-3;
+  o.max_collapse_length = 0.05;
+  uv::UVSurface blind = input;
+  const uv::SliverStats without = uv::remove_slivers(blind, o);
+  o.outside_chart = [&](const Vec3& x, const Vec3& n, Index chart) { return chart_at(x, n) != chart; };
+  uv::UVSurface s = input;
+  const uv::SliverStats with = uv::remove_slivers(s, o);
+  EXPECT_GT(with.flips + with.collapses + with.seam_collapses + with.moves, 0u);
+  EXPECT_GT(without.flips + without.collapses + without.seam_collapses + without.moves, 0u);
+  // Triangles the clean-up made with a point of their inside in another chart.
+  auto made_across = [&](const uv::UVSurface& m, std::size_t* changed) {
+    std::size_t across = 0;
+    *changed = 0;
+    for (std::size_t t = 0; t < m.triangles.size(); ++t) {
+      if (kept.count(corners(m, m.triangles[t]))) continue;  // as the cut left it
+      ++*changed;
+      const std::array<Vec3, 3> x = corners(m, m.triangles[t]);
+      const Vec3 g = (x[0] + x[1] + x[2]) / 3.0;
+      bool off = false;
+      for (const Vec3& p : {g, Vec3(0.5 * (g + x[0])), Vec3(0.5 * (g + x[1])), Vec3(0.5 * (g + x[2]))})
+        off = off || chart_at(p, Vec3::UnitZ()) != m.chart[t];
+      across += off;
+    }
+    return across;
+  };
+  std::size_t changed_blind = 0, changed = 0;
+  EXPECT_GT(made_across(blind, &changed_blind), 0u);
+  EXPECT_EQ(made_across(s, &changed), 0u);
+  EXPECT_GT(changed, 0u);
+}
+
 TEST(OntoSource, SeamlessPointsAboveARidgeMoveOntoItAndTheirFacesMatchTheSourceMap) {
   // A roof z = -|x| (a 90-degree ridge along y) with one chart, its UVs the roof unfolded. A
   // target strip over it whose ridge points float 0.05 above the ridge: each face's closest
   // points bend away from its linear UVs (by about 12 texels of 1024); on the ridge they do not.
-  Mesh roof;
-  roof.part_names = {"roof"};
-  const int nx = 20, ny = 10;
-  for (int j = 0; j <= ny; ++j)
-    for (int i = 0; i <= nx; ++i) {
-      const double x = -1.0 + 2.0 * i / nx, y = double(j) / ny;
-      roof.points.emplace_back(x, y, -std::abs(x));
-      roof.uvs.emplace_back(0.5 + x / 2.0, y);  // arc length sqrt(2) |x| over the roof's 2 sqrt(2)
-    }
-  for (Index j = 0; j < ny; ++j)
-    for (Index i = 0; i < nx; ++i) {
-      const Index q[4] = {j * (nx + 1) + i, j * (nx + 1) + i + 1, (j + 1) * (nx + 1) + i + 1, (j + 1) * (nx + 1) + i};
-      roof.add_face(q, q, 4, 0, kNone);
-    }
-  const uv::SourceAtlas atlas(triangulate(roof), {});
+  const uv::SourceAtlas atlas(roof_with_one_chart(), {});
   ASSERT_EQ(atlas.num_charts(), 1u);
   uv::UVSurface s;
   for (int j = 0; j <= 2; ++j)
@@ -973,7 +1124,9 @@ TEST(UVTransfer, MakehumanWithHelpersComesOutDisjointWithItsSkinMapped) {
     // A kept cut's points off the source then move onto it, and a cut made again is refined
     // first, which both only lower the errors (the body: 36 broken faces compared, 22 in the end).
     const bool moved = !island && cut.contains("onto_source") && !cut["onto_source"].contains("dropped");
-    if (!moved && !again_record) EXPECT_LE(kept, all_broken) << p["name"];
+    if (!moved && !again_record) {
+      EXPECT_LE(kept, all_broken) << p["name"];
+    }
     if (p["name"] == "body") {
       EXPECT_TRUE(again_record);
       EXPECT_FALSE(island);
@@ -1005,6 +1158,41 @@ TEST(UVTransfer, MakehumanWithHelpersComesOutDisjointWithItsSkinMapped) {
   // and the skirt (thin sheets) and on the tights (a sub-voxel layer once the body is taken
   // out). The acceptance's 0% is not met; this bounds the current state.
   EXPECT_LT(transferred(r)["broken_faces_percent"].get<double>(), 4.0);
+}
+
+TEST(UVTransfer, KinkCutsHalveTheBrokenFacesOfTheSpidersPrismLeg) {
+  // One leg of the assimp spider: a tapering heptagonal prism of 98 triangles whose seven faces
+  // each take a seventh of its texture's width (768 texels), so the map bends by up to 220
+  // texels per unit at every edge of the prism, where the output rounds it.
+  SIMREADY_REQUIRE_MODEL(path, "broken_uv/assimp_spider/spider.obj");
+  const Mesh spider = io::read_mesh(path);
+  Mesh leg = spider;
+  leg.face_start = {0};
+  leg.corner_point.clear();
+  leg.corner_uv.clear();
+  leg.face_part.clear();
+  leg.face_material.clear();
+  leg.part_names = {"Bein1Li"};
+  for (std::size_t f = 0; f < spider.num_faces(); ++f) {
+    if (spider.part_names[spider.face_part[f]] != "Bein1Li") continue;
+    leg.add_face(&spider.corner_point[spider.face_begin(f)], &spider.corner_uv[spider.face_begin(f)], spider.face_size(f), 0,
+                 spider.face_material[f]);
+  }
+  ASSERT_EQ(leg.num_faces(), 98u);
+  auto broken = [&](double kink) {
+    pipeline::ConvertOptions o;
+    o.uv_kink_texels = kink;
+    const auto result = pipeline::convert(leg, o);
+    for (const auto& f : result.failures) ADD_FAILURE() << f;
+    EXPECT_TRUE(result.report["total"]["simulation_ready"].get<bool>());
+    const auto& part = result.report["parts"][0];
+    EXPECT_EQ(part["uv"]["cut"]["kink_cuts"].get<std::size_t>() > 0, kink > 0);
+    return transferred(result.report)["broken_faces_percent"].get<double>();
+  };
+  const double without = broken(0), with = broken(1);
+  // Measured: 8.6% without, 3.8% with (the tip, thinner than four voxels, and the root keep most).
+  EXPECT_GT(without, 6.0);
+  EXPECT_LT(with, 0.6 * without);
 }
 
 TEST(UVTransfer, TongueSlitsAreSeparatedIntoSheets) {

@@ -732,9 +732,10 @@ std::optional<metrics::UVFidelity> refine_uv_cut(Part& part, const uv::SourceAtl
 /// source's map bends has UVs that stray in proportion to its size, and halving it halves that.
 /// Up to eight rounds, until no triangle is over the tolerance, the edges to split are shorter
 /// than min_length, or a round cuts the area over the tolerance by under a fifth. Broken faces
-/// (a seam the cut missed) are not split. The result is verified again, and dropped when it does
-/// not verify or when split halves come out broken (over 0.5% of their area: a new vertex took a
-/// bad UV).
+/// (a seam the cut missed) are not split. A round whose halves come out broken (a new vertex took
+/// a bad UV: the midpoint of a chord along a curved seam lies on the other chart's side) is done
+/// again without those edges, once. The result is verified again, and dropped when it does not
+/// verify or when split halves still come out broken (over 0.5% of their area).
 /// \pre part.result is s's surface, verified; \p measured is s's fidelity
 /// \return s's fidelity on return, or none when s is left as it was
 std::optional<metrics::UVFidelity> bisect_uv_strays(Part& part, const uv::SourceAtlas& atlas, uv::UVSurface& s,
@@ -767,7 +768,14 @@ std::optional<metrics::UVFidelity> bisect_uv_strays(Part& part, const uv::Source
   const double first_area_over = area_over(f, next);
   double area_before = first_area_over;
   bool stalled = false;
+  // Edges whose halves came out broken (a midpoint that took a bad UV): their round is done
+  // again without them, once per round.
+  std::set<std::pair<Index, Index>> refused;
+  bool retried = false;
   for (; rounds < 8 && !stalled; ++rounds) {
+    const uv::UVSurface round_start = next;
+    const std::vector<char> split_at_start = split;
+    const std::size_t splits_at_start = splits;
     auto& P = next.points;
     auto& T = next.triangles;
     const std::size_t nt = T.size();
@@ -807,7 +815,8 @@ std::optional<metrics::UVFidelity> bisect_uv_strays(Part& part, const uv::Source
         const Index other = sides[0].first == t ? sides[1].first : sides[0].first;
         if (other == kNone) break;  // a border: the surfaces here are closed, so never
         if (longest(other) == (sides[0].first == t ? sides[1].second : sides[0].second)) {
-          if (!touched[t] && !touched[other] && !broken(t) && !broken(other) && (P[a] - P[b]).norm() > min_length) {
+          if (!touched[t] && !touched[other] && !broken(t) && !broken(other) && (P[a] - P[b]).norm() > min_length &&
+              !refused.count(key(a, b))) {
             touched[t] = touched[other] = 1;
             to_split.push_back({a, b});
           }
@@ -817,6 +826,8 @@ std::optional<metrics::UVFidelity> bisect_uv_strays(Part& part, const uv::Source
       }
     }
     if (to_split.empty()) break;
+    // The splits made: each edge with the triangles of its halves.
+    std::vector<std::pair<std::pair<Index, Index>, std::vector<Index>>> done;
     const std::vector<Vec3> normals = uv::vertex_normals(P, T);
     std::set<std::pair<Index, Index>> seams;
     for (const auto& e : next.seam_edges) seams.insert(key(e.first, e.second));
@@ -871,7 +882,10 @@ std::optional<metrics::UVFidelity> bisect_uv_strays(Part& part, const uv::Source
       }
       if (!ok) continue;
       P.push_back(mid);
+      std::vector<Index> made;
       for (const Half& h : halves) {
+        made.push_back(h.t);
+        made.push_back(static_cast<Index>(T.size()));
         split[h.t] = 1;
         split.push_back(1);
         T[h.t] = h.first;
@@ -886,10 +900,25 @@ std::optional<metrics::UVFidelity> bisect_uv_strays(Part& part, const uv::Source
         seams.insert(key(a, m));
         seams.insert(key(m, b));
       }
+      done.push_back({key(a, b), std::move(made)});
       ++splits;
     }
     next.seam_edges.assign(seams.begin(), seams.end());
-    f = metrics::measure_uv_fidelity(atlas, next, fo);
+    metrics::UVFidelity g = metrics::measure_uv_fidelity(atlas, next, fo);
+    std::size_t newly_refused = 0;
+    for (const auto& [edge, made] : done)
+      if (std::any_of(made.begin(), made.end(), [&](Index t) { return g.faces[t].max_error > fo.broken_texels; }))
+        newly_refused += refused.insert(edge).second;
+    if (newly_refused > 0 && !retried) {
+      next = round_start;
+      split = split_at_start;
+      splits = splits_at_start;
+      retried = true;
+      --rounds;
+      continue;
+    }
+    retried = false;
+    f = std::move(g);
     const double area_after = area_over(f, next);
     stalled = area_after > 0.8 * area_before;
     area_before = area_after;
@@ -973,6 +1002,11 @@ void transfer_part_uvs(Part& part, uv::TransferMode mode, const Mesh& tri, const
   to.jump = options.uv_jump_texels > 0 ? options.uv_jump_texels / std::max(texels[0], texels[1]) : 0.0;
   // At an edge's end on a seam, only a jump well beyond the bends of a chart's border.
   to.seam_end_jump = 8 * to.jump;
+  // Bends of the map inside a chart (creases the texture wraps around): cut where an edge's
+  // linear UVs miss the map by more than --uv-kink texels (off by default: see the option).
+  to.kink = options.uv_kink_texels > 0 ? options.uv_kink_texels / std::max(texels[0], texels[1]) : 0.0;
+  // Chords of a bending seam farther than --uv-seam-chord voxels from the chart beyond.
+  to.seam_chord = options.uv_seam_chord_voxels * voxel;
   // The slivers of the cut: a needle's tiny edge (under a quarter voxel) collapses, a seam vertex
   // only where the seam moves by under a quarter texel.
   uv::SliverOptions so;
@@ -983,6 +1017,14 @@ void transfer_part_uvs(Part& part, uv::TransferMode mode, const Mesh& tri, const
   fo.texture_width = texels[0];
   fo.texture_height = texels[1];
   fo.match_tolerance = 0.25 * voxel;
+  // Outside a chart as the figures judge it: no face of the chart within their match tolerance
+  // of the closest distance.
+  so.outside_chart = [&atlas, tolerance = fo.match_tolerance](const Vec3& x, const Vec3& n, Index chart) {
+    const uv::Host h = atlas.locate(x, n);
+    if (!h.found() || atlas.chart(h.triangle) == chart) return false;
+    const uv::Host in = atlas.locate(x, n, chart);
+    return !in.found() || (in.point - x).norm() > (h.point - x).norm() + tolerance;
+  };
   fo.texture_repeats = !options.texture_clamps;
   if (options.compare_uv_modes) {
     // The baselines on the same stage 1 surface, measured as the chosen mode is: one run gives
@@ -1047,6 +1089,7 @@ void transfer_part_uvs(Part& part, uv::TransferMode mode, const Mesh& tri, const
       auto cut_counters = [](const uv::UVSurface& c) {
         return nlohmann::json{{"split_edges", c.split_edges},
                               {"jump_cuts", c.jump_cuts},
+                              {"kink_cuts", c.kink_cuts},
                               {"snapped_vertices", c.snapped_vertices},
                               {"folding_snaps", c.folding_snaps},
                               {"intersecting_pairs", c.intersecting_pairs},

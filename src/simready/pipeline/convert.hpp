@@ -62,6 +62,14 @@ struct ConvertOptions {
   /// cut: a jump of the closest-point map inside one chart larger than this (texels) is cut like
   /// a seam (0: never).
   double uv_jump_texels = 2.0;
+  /// cut: a bend of the map inside one chart (a crease its texture wraps around) where an edge's
+  /// linear UVs miss the map by more than this (texels) is cut (0: never, the default: the cuts
+  /// halve the broken faces of the spider's legs but move the smooth models' smallest angles and
+  /// largest errors by more than their margins, see the README).
+  double uv_kink_texels = 0.0;
+  /// cut: an edge between two points of one seam whose middle lies farther than this (voxels)
+  /// from one of the seam's charts than from the source is split (0: never, the default).
+  double uv_seam_chord_voxels = 0.0;
   bool tetrahedralize = false;       ///< also build the volume mesh (--tet), one region per part
   tet::TetOptions tet;
   ProgressFn progress;

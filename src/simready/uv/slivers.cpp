@@ -99,6 +99,21 @@ class Cleaner {
     return s_.chart[t1] != s_.chart[t2] || s_.created[t1] != s_.created[t2] || !same_uv(uv(t1, a), uv(t2, a)) ||
            !same_uv(uv(t1, b), uv(t2, b));
   }
+  /// How many of the triangle (x, y, z)'s centroid and points halfway from there to its corners
+  /// lie outside \p chart by the source (options.outside_chart; 0 when not set). No operation may
+  /// make a triangle with any.
+  int off_chart(const Vec3& x, const Vec3& y, const Vec3& z, Index chart) const {
+    if (!o_.outside_chart || chart == kNone) return 0;
+    const Vec3 n = normal(x, y, z).normalized();
+    const Vec3 g = (x + y + z) / 3.0;
+    int off = 0;
+    for (const Vec3& p : {g, Vec3(0.5 * (g + x)), Vec3(0.5 * (g + y)), Vec3(0.5 * (g + z))}) off += o_.outside_chart(p, n, chart);
+    return off;
+  }
+  int off_chart(const Triangle& t, Index chart) const {
+    const auto& P = s_.points;
+    return off_chart(P[t[0]], P[t[1]], P[t[2]], chart);
+  }
   bool uv_turn_kept(const std::array<Vec2, 3>& before, const std::array<Vec2, 3>& after) const {
     if (std::isnan(before[0].x())) return true;
     const double b = signed_area2(before[0], before[1], before[2]), a = signed_area2(after[0], after[1], after[2]);
@@ -163,6 +178,7 @@ class Cleaner {
     const std::array<Vec2, 3> old1 = s_.uvs[t1], old2 = s_.uvs[t2];
     const std::array<Vec2, 3> u1 = {uv(t1, a), uv(t2, d), uv(t1, c)}, u2 = {uv(t2, d), uv(t1, b), uv(t1, c)};
     if (!uv_turn_kept(old1, u1) || !uv_turn_kept(old2, u2)) return false;
+    if (off_chart(P[a], P[d], P[c], s_.chart[t1]) + off_chart(P[d], P[b], P[c], s_.chart[t1]) > 0) return false;
     s_.triangles[t1] = {a, d, c};
     s_.triangles[t2] = {d, b, c};
     s_.uvs[t1] = u1;
@@ -222,6 +238,7 @@ class Cleaner {
     for (Index t : fan) before = std::min(before, min_angle(t));
     std::vector<std::pair<Index, std::array<Vec2, 3>>> changed;
     double after = 180;
+    int off_after = 0;
     for (Index t : fan) {
       if (t == pair[0] || t == pair[1]) continue;
       Triangle f = s_.triangles[t];
@@ -233,11 +250,12 @@ class Cleaner {
       std::array<Vec2, 3> u = s_.uvs[t];
       if (!std::isnan(u[0].x()) && !new_uv_of_k(t, &u[c])) return false;
       if (!uv_turn_kept(s_.uvs[t], u)) return false;
+      off_after += off_chart(f, s_.chart[t]);
       const auto x = angles(P[f[0]], P[f[1]], P[f[2]]);
       after = std::min({after, x[0], x[1], x[2]});
       changed.emplace_back(t, u);
     }
-    if (after <= before) return false;
+    if (after <= before || off_after > 0) return false;
     for (const auto& [t, u] : changed) {
       s_.triangles[t][corner(t, r)] = k;
       s_.uvs[t] = u;
@@ -331,6 +349,7 @@ class Cleaner {
     for (const Candidate& c : candidates) {
       double worst = 180;
       bool ok = true;
+      int off_after = 0;
       for (std::size_t i = 0; i < fan.size() && ok; ++i) {
         const Triangle& f = s_.triangles[fan[i]];
         std::array<Vec3, 3> x = {P[f[0]], P[f[1]], P[f[2]]};
@@ -341,10 +360,11 @@ class Cleaner {
         std::array<Vec2, 3> u = s_.uvs[fan[i]];
         u[k] = c.uvs[i];
         if (!uv_turn_kept(s_.uvs[fan[i]], u)) ok = false;
+        off_after += off_chart(x[0], x[1], x[2], s_.chart[fan[i]]);
         const auto a = angles(x[0], x[1], x[2]);
         worst = std::min({worst, a[0], a[1], a[2]});
       }
-      if (ok && worst > best_angle) best_angle = worst, best = &c;
+      if (ok && off_after == 0 && worst > best_angle) best_angle = worst, best = &c;
     }
     if (!best) return false;
     s_.points[r] = best->position;
@@ -364,6 +384,7 @@ class Cleaner {
     out.inserted_junctions = s_.inserted_junctions;
     out.same_host_triangles = s_.same_host_triangles;
     out.jump_cuts = s_.jump_cuts;
+    out.kink_cuts = s_.kink_cuts;
     out.folding_snaps = s_.folding_snaps;
     out.intersecting_pairs = s_.intersecting_pairs;
     for (std::size_t t = 0; t < s_.triangles.size(); ++t) {

@@ -12,6 +12,7 @@
 #include "simready/uv/transfer.hpp"
 
 #include <cstddef>
+#include <functional>
 
 namespace simready::uv {
 
@@ -28,6 +29,13 @@ struct SliverOptions {
   /// more). 0: no collapses.
   double max_collapse_length = 0;
   int max_passes = 8;
+  /// Whether a point of the surface (with the surface's normal there) lies outside a chart of the
+  /// source: farther from it than the source's closest surface by more than a tolerance. When
+  /// set, no flip, collapse or move may make a triangle with a point of its inside (its centroid
+  /// or a point halfway from there to a corner) outside its chart: the cut's seam points lie on
+  /// a chord of the source's seam where it bends between them, and a triangle reaching over the
+  /// bend takes the other chart's surface with its own UVs (hundreds of texels off).
+  std::function<bool(const Vec3&, const Vec3&, Index)> outside_chart;
 };
 
 struct SliverStats {

@@ -491,6 +491,7 @@ UVSurface cut_along_seams(const SourceAtlas& atlas, const std::vector<Vec3>& poi
     Vec3 at = Vec3::Zero();
     Labels labels;
     bool jump = false;  // the point is on a jump of the closest-point map inside one chart
+    bool kink = false;  // the point is on a bend of the map inside one chart
     bool in_place = false;  // a snap that leaves the point where it is and adds the chart across
   };
   // Every point by a grid of min_len cells, so that no new point is put on top of an existing
@@ -526,6 +527,9 @@ UVSurface cut_along_seams(const SourceAtlas& atlas, const std::vector<Vec3>& poi
   // Vertices on a jump: their own projection may land on either side, so jump tests at an edge's
   // end start a little inside the edge there.
   std::vector<char> on_jump(P.size(), 0);
+  // Points on a bend (a kink cut's splits and snaps): a kink snap moves no point off its bend,
+  // or points would hop from one bend to the next where bends cross.
+  std::vector<char> on_kink(P.size(), 0);
   const double jump = options.jump;
   // Bisection along p0 -> p1 (normal n) for the point where the chart leaves the labels \p in,
   // from the parameter lo (in them) to 1: c_lo and c_hi are updated to the charts on either side
@@ -549,37 +553,57 @@ UVSurface cut_along_seams(const SourceAtlas& atlas, const std::vector<Vec3>& poi
   // Whether the UV map along the edge a -> b (both ends in chart c) jumps, and where: the hosts
   // near the ends each predict the other's UV by their affine map; when both predictions miss by
   // more than the jump tolerance, a bisection finds the parameter where the host changes side
-  // (the side whose bracket end's map predicts the UV there better). \return the parameter, or
-  // a negative value when the map is continuous.
-  auto find_jump = [&](Index a, Index b, Index c, const Vec3& n, double tolerance) -> double {
+  // (the side whose bracket end's map predicts the UV there better). Where the two sides agree
+  // there, the map bends instead of jumping; with \p kink_tolerance > 0, *kink tells whether the
+  // edge's linear UVs miss the map there by more than that. \return the parameter, or a negative
+  // value when the map is continuous (and does not bend beyond the kink tolerance).
+  auto find_jump = [&](Index a, Index b, Index c, const Vec3& n, double tolerance, double kink_tolerance,
+                       bool* kink) -> double {
     constexpr double kInset = 0.05;
+    *kink = false;
     const Vec3 &pa = P[a], &pb = P[b];
     double lo = on_jump[a] ? kInset : 0.0, hi = on_jump[b] ? 1.0 - kInset : 1.0;
+    const double lo0 = lo, hi0 = hi;
     auto at = [&](double t) { return Vec3(pa + t * (pb - pa)); };
     Host h_lo = atlas.locate(at(lo), n, c), h_hi = atlas.locate(at(hi), n, c);
     if (!h_lo.found() || !h_hi.found() || atlas.chart(h_lo.triangle) != c || atlas.chart(h_hi.triangle) != c) return -1;
     if (h_lo.triangle == h_hi.triangle) return -1;
     const Vec2 uv_lo = atlas.uv_at(h_lo), uv_hi = atlas.uv_at(h_hi);
+    // Both miss at a jump, and at a bend that is not near an end (one near an end leaves little
+    // to interpolate wrongly).
     if ((atlas.uv_extended(h_lo.triangle, h_hi.point) - uv_hi).norm() <= tolerance ||
         (atlas.uv_extended(h_hi.triangle, h_lo.point) - uv_lo).norm() <= tolerance)
       return -1;
+    // Each side's map is that of the last host found on it, unless both predicted the host there
+    // equally (a point where the two sides meet: on a crease, both faces hold it).
+    Index map_lo = h_lo.triangle, map_hi = h_hi.triangle;
     const double len = (pb - pa).norm();
     for (int it = 0, steps = bisection_steps(len, min_len); it < steps; ++it) {
       const double t = 0.5 * (lo + hi);
       const Host h = atlas.locate(at(t), n, c);
       if (!h.found()) return -1;
       const Vec2 uv = atlas.uv_at(h);
-      if ((atlas.uv_extended(h_lo.triangle, h.point) - uv).norm() <= (atlas.uv_extended(h_hi.triangle, h.point) - uv).norm()) {
+      const double miss_lo = (atlas.uv_extended(map_lo, h.point) - uv).norm();
+      const double miss_hi = (atlas.uv_extended(map_hi, h.point) - uv).norm();
+      if (miss_lo <= miss_hi) {
         lo = t;
         h_lo = h;
+        if (miss_lo < miss_hi) map_lo = h.triangle;
       } else {
         hi = t;
         h_hi = h;
+        map_hi = h.triangle;
       }
     }
     // A jump, not a steep but continuous stretch: the two sides still disagree at the end.
-    if ((atlas.uv_extended(h_lo.triangle, h_hi.point) - atlas.uv_at(h_hi)).norm() <= 0.5 * jump) return -1;
-    return 0.5 * (lo + hi);
+    const double t = 0.5 * (lo + hi);
+    if ((atlas.uv_extended(map_lo, h_hi.point) - atlas.uv_at(h_hi)).norm() > 0.5 * jump) return t;
+    if (!(kink_tolerance > 0)) return -1;
+    // Either side's UV there (under a crease the two sides' closest points lie apart).
+    const Vec2 linear = uv_lo + (t - lo0) / (hi0 - lo0) * (uv_hi - uv_lo);
+    if (std::max((atlas.uv_at(h_lo) - linear).norm(), (atlas.uv_at(h_hi) - linear).norm()) <= kink_tolerance) return -1;
+    *kink = true;
+    return t;
   };
   // A round decides again only where the round before changed something. An edge it kept, or a
   // triangle it left as it was, whose points neither moved nor were added (nor a point of a
@@ -629,6 +653,23 @@ UVSurface cut_along_seams(const SourceAtlas& atlas, const std::vector<Vec3>& poi
           d.labels = {c};
           return;
         }
+        // A chord between two points of a seam that bends away from it: its middle lies inside
+        // one of their charts, farther than TransferOptions::seam_chord from the other, whose
+        // triangle along the chord would reach over that chart's surface. Split there, so that
+        // the next rounds bring the cut back onto the seam.
+        if (options.seam_chord > 0 && la.size() > 1 && lb.size() > 1) {
+          const Host closest = atlas.locate(mid, n);
+          const double d0 = (closest.point - mid).norm();
+          for (const Index other : common(la, lb)) {
+            if (other == c) continue;
+            const Host h = atlas.locate(mid, n, other);
+            if (h.found() && (h.point - mid).norm() <= d0 + options.seam_chord) continue;
+            d.kind = Decision::split;
+            d.at = mid;
+            d.labels = {c};
+            return;
+          }
+        }
         // Inside one chart the closest-point map may still jump: between the two sides of a thin
         // sheet, or of a gap that stage 1 closed (toes, lips). The jump is cut like a seam. So is
         // one where an end lies on a seam (TransferOptions::seam_end_jump): a chart that borders a
@@ -637,8 +678,24 @@ UVSurface cut_along_seams(const SourceAtlas& atlas, const std::vector<Vec3>& poi
         const bool seam_end = la.size() > 1 || lb.size() > 1;
         const double tolerance = seam_end ? options.seam_end_jump : jump;
         if (jump <= 0 || tolerance <= 0 || (on_jump[e.a] && on_jump[e.b])) return;
-        const double t = find_jump(e.a, e.b, c, n, tolerance);
+        bool kink = false;
+        const double t = find_jump(e.a, e.b, c, n, tolerance, seam_end ? 0.0 : options.kink, &kink);
         if (t < 0) return;
+        if (kink) {
+          // The bend becomes an edge of the target: split there, or move an end onto it (one
+          // that may move, inside the chart and off any jump).
+          d.at = pa + t * (pb - pa);
+          d.labels = {c};
+          d.kink = true;
+          if (t < options.snap_ratio && !on_jump[e.a] && !on_kink[e.a] && may_move(e.a)) {
+            d.kind = Decision::snap_a;
+          } else if (t > 1 - options.snap_ratio && !on_jump[e.b] && !on_kink[e.b] && may_move(e.b)) {
+            d.kind = Decision::snap_b;
+          } else if (t >= options.snap_ratio && t <= 1 - options.snap_ratio) {
+            d.kind = Decision::split;
+          }
+          return;
+        }
         if (seam_end) {
           // The strip: from an end on a seam the edge runs first through another of that end's
           // charts. It is split where it leaves that chart (the end stays: it carries its seam),
@@ -767,10 +824,12 @@ UVSurface cut_along_seams(const SourceAtlas& atlas, const std::vector<Vec3>& poi
         P[v] = d.at;
         register_point(v);
         label[v] = d.labels;
+        if (d.kink) on_kink[v] = 1;
       }
       moved[v] = 1;
       ++s.snapped_vertices;
       s.jump_cuts += d.jump ? 1 : 0;
+      s.kink_cuts += d.kink ? 1 : 0;
       ++changes;
       d.kind = Decision::keep;
     }
@@ -790,8 +849,10 @@ UVSurface cut_along_seams(const SourceAtlas& atlas, const std::vector<Vec3>& poi
       register_point(split_point[i]);
       label.push_back(d.labels);
       on_jump.push_back(d.jump ? 1 : 0);
+      on_kink.push_back(d.kink ? 1 : 0);
       ++s.split_edges;
       s.jump_cuts += d.jump ? 1 : 0;
+      s.kink_cuts += d.kink ? 1 : 0;
       ++changes;
     }
     std::vector<Triangle> next;
@@ -807,6 +868,7 @@ UVSurface cut_along_seams(const SourceAtlas& atlas, const std::vector<Vec3>& poi
       register_point(m);
       label.push_back(std::move(labels));
       on_jump.push_back(0);
+      on_kink.push_back(0);
       next.push_back({t[0], t[1], m});
       next.push_back({t[1], t[2], m});
       next.push_back({t[2], t[0], m});

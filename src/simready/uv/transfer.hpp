@@ -75,6 +75,17 @@ struct TransferOptions {
   /// sheets of one island that its slit's extension made), an edge over the strip has the same
   /// charts at both ends and the shared chart's map jumps across it by far more (75 texels).
   double seam_end_jump = 0;
+  /// cut: where the map is continuous along an edge inside one chart but bends (a crease of the
+  /// source, such as the edge of a prism whose faces its texture wraps around, or a seam of the
+  /// map's density), the edge's linear interpolation departs from the map in between; when it
+  /// does by more than this (UV units) at the bend, the edge is split there, so that the bend
+  /// becomes an edge of the target and each triangle's corners lie where one affine map holds.
+  /// Found by the jump test's bisection (at the jump tolerance), so it needs jump > 0. 0: off.
+  double kink = 0;
+  /// cut: an edge between two points of one seam whose middle lies farther than this from one
+  /// of the seam's charts (than from the source) runs on the other chart's side of a bend of the
+  /// seam, and is split there (a distance; 0 turns it off).
+  double seam_chord = 0;
   /// cut: refinement rounds (each splits every edge that still crosses a seam).
   int max_rounds = 24;
   /// cut: points that must not move. A seam crossing near such a point (within snap_ratio) runs
@@ -112,6 +123,7 @@ struct UVSurface {
   std::size_t inserted_junctions = 0; ///< cut: triangles split at their centroid (seam junctions)
   std::size_t same_host_triangles = 0;  ///< interpolated from one host by the slit rule
   std::size_t jump_cuts = 0;  ///< cut: splits and snaps where the map jumps inside one chart
+  std::size_t kink_cuts = 0;  ///< cut: splits and snaps where the map bends (TransferOptions::kink)
   /// cut: snaps that turned (or, with avoid_intersections, would have turned) a triangle at the
   /// point by more than 60 degrees.
   std::size_t folding_snaps = 0;
