@@ -975,7 +975,9 @@ TEST(UVTransfer, NearestOnSpotShowsBrokenFacesAndCutRemovesAlmostAll) {
   EXPECT_GE(c["density_ratio"]["inside_percent"].get<double>(), 99.8);  // 99.90 measured
   EXPECT_TRUE(cut["total"]["simulation_ready"].get<bool>());
   EXPECT_TRUE(cut["parts"][0]["uv"]["cut"]["remeshed"].get<bool>());
-  // No angle under 10 degrees (12.8 measured; 3.2 before the second cut's slivers were cleaned).
+  // No angle under 10 degrees (11.2 measured; 12.8 before the sliver clean-up kept every triangle
+  // inside its chart and the jump bisection kept each side's host at a tie; 3.2 before the second
+  // cut's slivers were cleaned).
   EXPECT_GE(cut["parts"][0]["quality"]["min_angle_degrees"].get<double>(), 10.0);
 }
 
