@@ -111,6 +111,14 @@ Mesh roof_with_one_chart() {
   return triangulate(roof);
 }
 
+/// The figures' options for the synthetic sheets: a 1024^2 texture, sources matched within 1e-3.
+metrics::UVFidelityOptions sheet_figures() {
+  metrics::UVFidelityOptions fo;
+  fo.texture_width = fo.texture_height = 1024;
+  fo.match_tolerance = 1e-3;
+  return fo;
+}
+
 nlohmann::json convert_uv(const std::string& path, const std::string& mode) {
   pipeline::ConvertOptions o;
   o.uv_transfer = mode;
@@ -317,9 +325,7 @@ TEST(SourceAtlas, CutFindsAChartInsideATriangleWhoseCornersShareAnother) {
     }
   EXPECT_GT(area_b, 0.75 * 0.09);
   EXPECT_LT(area_b, 1.1 * 0.09);
-  metrics::UVFidelityOptions fo;
-  fo.texture_width = fo.texture_height = 1024;
-  fo.match_tolerance = 1e-3;
+  const metrics::UVFidelityOptions fo = sheet_figures();
   const metrics::UVFidelity f = metrics::measure_uv_fidelity(atlas, cut, fo);
   EXPECT_GT(f.transferred.faces, 8u);
   EXPECT_LE(f.transferred.broken_faces, 4u);
@@ -365,9 +371,7 @@ TEST(SourceAtlas, CutSeparatesTheSidesOfAGapInsideOneChart) {
   ASSERT_EQ(atlas.num_charts(), 1u);
   // The target: 9 x 4 quads over x in [-0.9, 0.9], y in [0.1, 0.9] (no vertex on x = 0).
   const auto [points, triangles] = flat_target(atlas, -0.9, 9);
-  metrics::UVFidelityOptions fo;
-  fo.texture_width = fo.texture_height = 1024;
-  fo.match_tolerance = 1e-3;
+  const metrics::UVFidelityOptions fo = sheet_figures();
   uv::TransferOptions o;
   o.created_distance = 0.5;
   o.min_edge_length = 1e-3;
@@ -408,9 +412,7 @@ TEST(SourceAtlas, CutSplitsTheTargetWhereTheMapBendsInsideOneChart) {
   ASSERT_EQ(atlas.num_charts(), 1u);
   auto [points, triangles] = flat_target(atlas, -0.9, 9);  // no vertex on x = 0
   for (Vec3& p : points) p.z() = -0.5 * p.x();
-  metrics::UVFidelityOptions fo;
-  fo.texture_width = fo.texture_height = 1024;
-  fo.match_tolerance = 1e-3;
+  const metrics::UVFidelityOptions fo = sheet_figures();
   uv::TransferOptions o;
   o.created_distance = 2;
   o.min_edge_length = 1e-3;
@@ -526,9 +528,7 @@ TEST(SourceAtlas, CutSplitsAnEdgeFromASeamOverAStripBorderedByOneChartOnBothSide
   // the left seam (x = -0.07): the edges from it to the right leave the strip at 0.3 of their
   // length (nearer, a split would leave a sliver; the snap ratio is 0.2).
   const auto [points, triangles] = flat_target(atlas, -0.87, 8);
-  metrics::UVFidelityOptions fo;
-  fo.texture_width = fo.texture_height = 1024;
-  fo.match_tolerance = 1e-3;
+  const metrics::UVFidelityOptions fo = sheet_figures();
   uv::TransferOptions o;
   o.created_distance = 0.5;
   o.min_edge_length = 1e-3;
@@ -677,9 +677,7 @@ TEST(UVFidelity, OrientationIsJudgedAgainstTheSheetWhoseUVsTheFaceCarries) {
   };
   add(false);
   add(true);
-  metrics::UVFidelityOptions fo;
-  fo.texture_width = fo.texture_height = 1024;
-  fo.match_tolerance = 1e-3;
+  const metrics::UVFidelityOptions fo = sheet_figures();
   const metrics::UVFidelity f = metrics::measure_uv_fidelity(atlas, target, fo);
   EXPECT_LT(f.faces[0].max_error, 0.01);
   EXPECT_FALSE(f.faces[0].flipped);
@@ -725,9 +723,7 @@ TEST(UVFidelity, DensityIsJudgedAgainstTheHostsUnderTheFaceAndNotBelowTheTexel) 
   add({Vec3(0.2, 0.2, 0), Vec3(0.75, 0.2, 0), Vec3(0.55, 0.8, 0)}, 1.0);
   add({Vec3(0.2, 0.2, 0), Vec3(0.75, 0.2, 0), Vec3(0.55, 0.8, 0)}, 3.0);
   add({Vec3(0.1, 0.1, 0), Vec3(0.104, 0.1, 0), Vec3(0.1, 0.104, 0)}, 3.0);
-  metrics::UVFidelityOptions fo;
-  fo.texture_width = fo.texture_height = 1024;
-  fo.match_tolerance = 1e-3;
+  const metrics::UVFidelityOptions fo = sheet_figures();
   const metrics::UVFidelity f = metrics::measure_uv_fidelity(atlas, target, fo);
   // Against the strip under its centroid alone the first face would be 19 times too dense.
   EXPECT_NEAR(f.faces[0].density_ratio, 1.0, 0.2);

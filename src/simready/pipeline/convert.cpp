@@ -1017,6 +1017,7 @@ void transfer_part_uvs(Part& part, uv::TransferMode mode, const Mesh& tri, const
   fo.texture_width = texels[0];
   fo.texture_height = texels[1];
   fo.match_tolerance = 0.25 * voxel;
+  fo.texture_repeats = !options.texture_clamps;
   // Outside a chart as the figures judge it: no face of the chart within their match tolerance
   // of the closest distance.
   so.outside_chart = [&atlas, tolerance = fo.match_tolerance](const Vec3& x, const Vec3& n, Index chart) {
@@ -1025,7 +1026,6 @@ void transfer_part_uvs(Part& part, uv::TransferMode mode, const Mesh& tri, const
     const uv::Host in = atlas.locate(x, n, chart);
     return !in.found() || (in.point - x).norm() > (h.point - x).norm() + tolerance;
   };
-  fo.texture_repeats = !options.texture_clamps;
   if (options.compare_uv_modes) {
     // The baselines on the same stage 1 surface, measured as the chosen mode is: one run gives
     // the side-by-side table (what a separate --uv-transfer nearest / island run would report).
