@@ -111,6 +111,23 @@ Mesh roof_with_one_chart() {
   return triangulate(roof);
 }
 
+/// The faces of part \p name of \p model as a model of its own (points and UVs shared, materials kept).
+Mesh one_part(const Mesh& model, const std::string& name) {
+  Mesh part = model;
+  part.face_start = {0};
+  part.corner_point.clear();
+  part.corner_uv.clear();
+  part.face_part.clear();
+  part.face_material.clear();
+  part.part_names = {name};
+  for (std::size_t f = 0; f < model.num_faces(); ++f) {
+    if (model.part_names[model.face_part[f]] != name) continue;
+    part.add_face(&model.corner_point[model.face_begin(f)], &model.corner_uv[model.face_begin(f)], model.face_size(f), 0,
+                  model.face_material[f]);
+  }
+  return part;
+}
+
 /// The figures' options for the synthetic sheets: a 1024^2 texture, sources matched within 1e-3.
 metrics::UVFidelityOptions sheet_figures() {
   metrics::UVFidelityOptions fo;
@@ -149,6 +166,47 @@ TEST(SourceAtlas, CubeFacesAreSixChartsMeetingAtEightJunctions) {
   // Restricted to another chart, the closest point of that chart (on the shared edge or beyond).
   const uv::Host other = atlas.locate(Vec3(1.01, 0.5, 0.5), Vec3(1, 0, 0), atlas.chart(atlas.locate(Vec3(0.5, 0.5, -0.01)).triangle));
   EXPECT_GT(other.distance, 0.5);
+}
+
+TEST(SourceAtlas, LocateInAChartOfOneTriangleFindsThatTriangle) {
+  // Two sheets 0.01 apart facing away from each other (z = 0 up, z = -0.01 down), 4 x 4 quads
+  // each, every triangle its own chart (sofa_teeth's layout): restricted to a chart, the host is
+  // that chart's triangle at its closest point, whether it faces the query's normal or not.
+  Mesh m;
+  m.part_names = {"sheets"};
+  for (int sheet = 0; sheet < 2; ++sheet) {
+    const Index base = static_cast<Index>(m.points.size());
+    for (int j = 0; j <= 4; ++j)
+      for (int i = 0; i <= 4; ++i) m.points.emplace_back(0.25 * i, 0.25 * j, sheet ? -0.01 : 0.0);
+    for (Index j = 0; j < 4; ++j)
+      for (Index i = 0; i < 4; ++i) {
+        const Index a = base + j * 5 + i, b = a + 1, c = a + 6, d = a + 5;
+        for (const std::array<Index, 3>& t : {std::array<Index, 3>{a, b, c}, std::array<Index, 3>{a, c, d}}) {
+          Index tri[3] = {t[0], t[1], t[2]};
+          if (sheet) std::swap(tri[1], tri[2]);
+          Index uv[3];
+          const double u0 = 0.01 * static_cast<double>(m.uvs.size() / 3);
+          for (int k = 0; k < 3; ++k) {
+            uv[k] = static_cast<Index>(m.uvs.size());
+            m.uvs.emplace_back(u0 + (k == 1 ? 0.005 : 0.0), k == 2 ? 0.005 : 0.0);
+          }
+          m.add_face(tri, uv, 3, 0, kNone);
+        }
+      }
+  }
+  const uv::SourceAtlas atlas(m, {});
+  ASSERT_EQ(atlas.num_charts(), atlas.size());
+  for (const Vec3& x : {Vec3(0.3, 0.6, 0.004), Vec3(0.9, 0.1, -0.004), Vec3(-0.2, 1.3, 0.5)})
+    for (const Vec3& n : {Vec3(0, 0, 1), Vec3(0, 0, -1), Vec3(0, 0, 0)})
+      for (Index f = 0; f < atlas.size(); ++f) {
+        const uv::Host h = atlas.locate(x, n, atlas.chart(f));
+        ASSERT_EQ(h.triangle, f);
+        const Triangle& t = atlas.triangles()[f];
+        const auto& q = atlas.points();
+        const Vec3 p = closest_point_on_triangle(x, q[t[0]], q[t[1]], q[t[2]]);
+        EXPECT_NEAR((h.point - p).norm(), 0.0, 1e-12);
+        EXPECT_NEAR(h.distance, (p - x).norm(), 1e-12);
+      }
 }
 
 TEST(SourceAtlas, FoldedTrianglesTurnAgainstTheirChartAndAMirroredChartIsNotFolded) {
@@ -1163,19 +1221,7 @@ TEST(UVTransfer, KinkCutsHalveTheBrokenFacesOfTheSpidersPrismLeg) {
   // each take a seventh of its texture's width (768 texels), so the map bends by up to 220
   // texels per unit at every edge of the prism, where the output rounds it.
   SIMREADY_REQUIRE_MODEL(path, "broken_uv/assimp_spider/spider.obj");
-  const Mesh spider = io::read_mesh(path);
-  Mesh leg = spider;
-  leg.face_start = {0};
-  leg.corner_point.clear();
-  leg.corner_uv.clear();
-  leg.face_part.clear();
-  leg.face_material.clear();
-  leg.part_names = {"Bein1Li"};
-  for (std::size_t f = 0; f < spider.num_faces(); ++f) {
-    if (spider.part_names[spider.face_part[f]] != "Bein1Li") continue;
-    leg.add_face(&spider.corner_point[spider.face_begin(f)], &spider.corner_uv[spider.face_begin(f)], spider.face_size(f), 0,
-                 spider.face_material[f]);
-  }
+  const Mesh leg = one_part(io::read_mesh(path), "Bein1Li");
   ASSERT_EQ(leg.num_faces(), 98u);
   auto broken = [&](double kink) {
     pipeline::ConvertOptions o;
@@ -1191,6 +1237,69 @@ TEST(UVTransfer, KinkCutsHalveTheBrokenFacesOfTheSpidersPrismLeg) {
   // Measured: 8.6% without, 3.8% with (the tip, thinner than four voxels, and the root keep most).
   EXPECT_GT(without, 6.0);
   EXPECT_LT(with, 0.6 * without);
+}
+
+TEST(UVTransfer, ToothWhoseEveryTriangleIsItsOwnChartIsCutAlongEveryEdgeOfItsSource) {
+  // One tooth of sofa_teeth: 472 triangles, each its own chart of half a texel at the texture's
+  // 512^2 (a colour per face). Island labelling can give each output triangle one source
+  // triangle's colour only; the cut splits the output along every source edge, so that each
+  // output triangle lies over one source triangle.
+  SIMREADY_REQUIRE_MODEL(path, "anatomical_uv/sofa_teeth.obj");
+  const Mesh tooth = one_part(io::read_mesh(path), "Group56");
+  ASSERT_EQ(tooth.num_faces(), 472u);
+  pipeline::ConvertOptions o;
+  o.compare_uv_modes = true;
+  o.texture = (fs::path(path).parent_path() / "sofa_teeth_color.png").string();  // its mtllib is not shipped
+  const auto result = pipeline::convert(tooth, o);
+  for (const auto& f : result.failures) ADD_FAILURE() << f;
+  const auto& r = result.report;
+  EXPECT_TRUE(r["total"]["simulation_ready"].get<bool>());
+  const auto& part = r["parts"][0];
+  EXPECT_EQ(part["uv"]["source_sheets"].get<std::size_t>(), 472u);
+  EXPECT_FALSE(part["uv"].contains("fallback"));
+  const auto& t = transferred(r);
+  // Measured: 0.02% broken (3 of 17513 faces), p99 0.006 texel; island labelling on the same
+  // surface: 24% broken, p99 216 texels.
+  EXPECT_LT(t["broken_faces_percent"].get<double>(), 0.1);
+  EXPECT_LT(t["texels"]["p99"].get<double>(), 0.05);
+  EXPECT_GT(r["total"]["uv_comparison"]["island"]["transferred"]["broken_faces_percent"].get<double>(), 10.0);
+}
+
+TEST(UVTransfer, ContactFacesTheDisjointCutMadeAreCreatedSurfaceEvenNearTheSource) {
+  // Two unit cubes, the second overlapping the first by 0.01 (under a voxel of 1/64): the
+  // second's face inside the first is cut back to the clearance, 1.7 voxels from its source
+  // face, near enough to count as transferred by distance. It is contact surface the cut made;
+  // the first cube, which nothing cut, has none.
+  Mesh m = cube_with_six_charts();
+  m.part_names = {"first", "second"};
+  const std::size_t faces = m.num_faces(), points = m.points.size();
+  for (std::size_t i = 0; i < points; ++i) m.points.push_back(m.points[i] + Vec3(0.99, 0, 0));
+  for (std::size_t f = 0; f < faces; ++f) {
+    Index q[3], uv[3];
+    for (int k = 0; k < 3; ++k) {
+      q[k] = m.corner_point[m.face_begin(f) + k] + static_cast<Index>(points);
+      uv[k] = m.corner_uv[m.face_begin(f) + k];
+    }
+    m.add_face(q, uv, 3, 1, kNone);
+  }
+  pipeline::ConvertOptions o;
+  o.resolution = 64;
+  const auto result = pipeline::convert(m, o);
+  for (const auto& f : result.failures) ADD_FAILURE() << f;
+  const auto& r = result.report;
+  ASSERT_EQ(r["parts"].size(), 2u);
+  EXPECT_EQ(r["total"]["intersecting_pairs_between_parts"].get<std::size_t>(), 0u);
+  const auto& first = r["parts"][0]["uv"];
+  const auto& second = r["parts"][1]["uv"];
+  EXPECT_EQ(first["contact_faces"].get<std::size_t>(), 0u);
+  const std::size_t contact = second["contact_faces"].get<std::size_t>();
+  EXPECT_GT(contact, 0u);
+  EXPECT_GE(second["fidelity"]["created_surface"]["faces"].get<std::size_t>(), contact);
+  // The contact face is the second cube's whole face at x = 1 + clearance, a sixth of its area,
+  // remeshed finer next to the first cube (measured: 2134 of its 10270 faces).
+  const std::size_t all = contact + second["fidelity"]["transferred"]["faces"].get<std::size_t>();
+  EXPECT_GT(contact * 10, all);
+  EXPECT_LT(contact * 3, all);
 }
 
 TEST(UVTransfer, TongueSlitsAreSeparatedIntoSheets) {

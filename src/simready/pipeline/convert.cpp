@@ -32,6 +32,7 @@
 #include <cmath>
 #include <map>
 #include <memory>
+#include <mutex>
 #include <numeric>
 #include <optional>
 #include <set>
@@ -63,6 +64,9 @@ struct Part {
   sdf::TriangleSoup result;
   std::unique_ptr<TriangleBVH> iso_tree, source_tree;
   std::unique_ptr<TriangleBVH> contact_tree;  ///< isosurfaces of the parts next to this one
+  /// Isosurfaces of the earlier parts whose disjoint cut took some of this one, near it: this
+  /// part's surface within the clearance of them is contact surface the cut made.
+  std::unique_ptr<TriangleBVH> cut_against_tree;
   /// Triangles of earlier remeshes that intersected each other: remeshed finer around them.
   sdf::TriangleSoup trouble;
   std::unique_ptr<TriangleBVH> trouble_tree;
@@ -1018,6 +1022,14 @@ void transfer_part_uvs(Part& part, uv::TransferMode mode, const Mesh& tri, const
   fo.texture_height = texels[1];
   fo.match_tolerance = 0.25 * voxel;
   fo.texture_repeats = !options.texture_clamps;
+  // Contact faces for the figures: within half a voxel of the clearance from an earlier part
+  // whose disjoint cut took some of this one.
+  std::function<bool(const Vec3&)> cut_against;
+  if (part.cut_against_tree) {
+    const TriangleBVH* earlier = part.cut_against_tree.get();
+    const double reach = part_clearance(part, options) + 0.5 * voxel;
+    cut_against = [earlier, reach](const Vec3& x) { return earlier->closest_point(x, reach).triangle != kNone; };
+  }
   // Outside a chart as the figures judge it: no face of the chart within their match tolerance
   // of the closest distance.
   so.outside_chart = [&atlas, tolerance = fo.match_tolerance](const Vec3& x, const Vec3& n, Index chart) {
@@ -1034,7 +1046,7 @@ void transfer_part_uvs(Part& part, uv::TransferMode mode, const Mesh& tri, const
       uv::UVSurface b = baseline == uv::TransferMode::nearest ? uv::transfer_nearest(atlas, before.points, before.triangles, to)
                                                              : uv::transfer_island(atlas, before.points, before.triangles, to);
       const double transfer_seconds = seconds_since(tb);
-      uv::flag_created(atlas, b, to.created_distance);  // as the result's figures count it
+      uv::flag_created(atlas, b, to.created_distance, true, cut_against);  // as the result's figures count it
       metrics::UVFidelity f = metrics::measure_uv_fidelity(atlas, b, fo);
       f.faces.clear();
       j["comparison"][uv::to_string(baseline)] = {{"fidelity", metrics::to_json(f)}, {"seconds", transfer_seconds}};
@@ -1262,9 +1274,11 @@ void transfer_part_uvs(Part& part, uv::TransferMode mode, const Mesh& tri, const
   j["seconds"] = seconds_since(t0);
   const auto t1 = Clock::now();
   // The figures count as created also the surface turned away from the source (bridges over
-  // gaps stage 1 closed, rims around thin sheets); the decisions above used the transfers' flags.
+  // gaps stage 1 closed, rims around thin sheets) and the contact faces the disjoint cut made;
+  // the decisions above used the transfers' flags.
   const std::vector<char> transfer_flags = s.created;
-  uv::flag_created(atlas, s, to.created_distance);
+  uv::flag_created(atlas, s, to.created_distance, true, cut_against);
+  j["contact_faces"] = std::count(s.created.begin(), s.created.end(), uv::kCreatedContact);
   part.uv_fidelity = measured && s.created == transfer_flags ? std::move(*measured) : metrics::measure_uv_fidelity(atlas, s, fo);
   j["fidelity"] = metrics::to_json(*part.uv_fidelity);
   j["fidelity_seconds"] = seconds_since(t1);
@@ -1541,7 +1555,7 @@ ConvertResult convert(const Mesh& source, const ConvertOptions& options) {
   // Each part's neighbours: the isosurfaces of the other parts near it. Near them the edge length
   // shrinks (with the gradation) so that chords cannot cross the clearance between the parts.
   for (Part* part : kept) {
-    sdf::TriangleSoup near;
+    sdf::TriangleSoup near, cut_against;
     for (Part* other : kept) {
       if (other == part) continue;
       const double margin = 4.0 * std::max(part->voxel_size, other->voxel_size) + options.edge_length;
@@ -1550,7 +1564,19 @@ ConvertResult convert(const Mesh& source, const ConvertOptions& options) {
       BoundingBox reach = part->bbox;
       reach.extend(part->bbox.min - Vec3::Constant(margin));
       reach.extend(part->bbox.max + Vec3::Constant(margin));
-      std::vector<Index> remap(other->isosurface.points.size(), kNone);
+      const bool cut_this = std::find(part->cut_by.begin(), part->cut_by.end(), other->name) != part->cut_by.end();
+      std::vector<Index> remap(other->isosurface.points.size(), kNone), cut_remap(remap.size(), kNone);
+      auto append = [&](sdf::TriangleSoup& into, std::vector<Index>& map, const Triangle& t) {
+        Triangle copy;
+        for (int k = 0; k < 3; ++k) {
+          if (map[t[k]] == kNone) {
+            map[t[k]] = static_cast<Index>(into.points.size());
+            into.points.push_back(other->isosurface.points[t[k]]);
+          }
+          copy[k] = map[t[k]];
+        }
+        into.triangles.push_back(copy);
+      };
       for (const Triangle& t : other->isosurface.triangles) {
         bool inside = false;
         for (Index q : t) {
@@ -1558,121 +1584,132 @@ ConvertResult convert(const Mesh& source, const ConvertOptions& options) {
           inside = inside || ((x.array() >= reach.min.array()).all() && (x.array() <= reach.max.array()).all());
         }
         if (!inside) continue;
-        Triangle copy;
-        for (int k = 0; k < 3; ++k) {
-          if (remap[t[k]] == kNone) {
-            remap[t[k]] = static_cast<Index>(near.points.size());
-            near.points.push_back(other->isosurface.points[t[k]]);
-          }
-          copy[k] = remap[t[k]];
-        }
-        near.triangles.push_back(copy);
+        append(near, remap, t);
+        if (cut_this) append(cut_against, cut_remap, t);
       }
     }
     if (!near.triangles.empty()) part->contact_tree = std::make_unique<TriangleBVH>(std::move(near.points), std::move(near.triangles));
+    if (!cut_against.triangles.empty())
+      part->cut_against_tree = std::make_unique<TriangleBVH>(std::move(cut_against.points), std::move(cut_against.triangles));
   }
 
   // --- remesh and verify; a part that fails is remeshed finer -----------------------------------
   double remesh_seconds = 0, verify_seconds = 0, tetgen_seconds = 0;
+  std::mutex shared_mutex;  // the totals above and the progress report, for parts done side by side
+  auto add_seconds = [&](double remesh, double verify, double tetgen) {
+    const std::lock_guard<std::mutex> lock(shared_mutex);
+    remesh_seconds += remesh;
+    verify_seconds += verify;
+    tetgen_seconds += tetgen;
+  };
   auto process = [&](Part& part, double scale, double contact_scale, const ConvertOptions& with, bool from_result = false) {
     auto t_part = Clock::now();
     part.result = remesh_part(part, with, scale, contact_scale, from_result);
     const double remesh_time = seconds_since(t_part);
-    remesh_seconds += remesh_time;
     part.report["timings"]["remesh"] = remesh_time;
     t_part = Clock::now();
-    const bool ok = verify_part(part, options.run_tetgen, &tetgen_seconds);
-    verify_seconds += seconds_since(t_part);
+    double tetgen = 0;
+    const bool ok = verify_part(part, options.run_tetgen, &tetgen);
+    add_seconds(remesh_time, seconds_since(t_part), tetgen);
     return ok;
   };
-  for (std::size_t i = 0; i < kept.size(); ++i) {
-    Part& part = *kept[i];
-    progress("remesh", part.name, double(i) / kept.size());
-    // Remeshes; where a few triangles fold through each other, remeshes finer around them only.
-    auto remesh_and_verify = [&](std::vector<std::string>& warnings, bool from_result) {
-      bool ok = process(part, 1.0, 1.0, options, from_result);
-      for (int round = 1; !ok && round <= 2; ++round) {
-        const std::size_t pairs = add_trouble(part);
-        if (pairs == 0) break;
-        warnings.push_back(fmt::format("remeshed again, finer around {} self-intersecting triangle pairs", pairs));
-        ok = process(part, 1.0, 1.0, options, from_result);
-        part.report["remesh"]["refined_around_self_intersections"] = round;
+  // Parts side by side: each is remeshed from its own level set and sizing, and reads only the
+  // (const) contact trees of the others.
+  std::size_t remeshed_parts = 0;
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, kept.size(), 1), [&](const tbb::blocked_range<std::size_t>& range) {
+    for (std::size_t i = range.begin(); i != range.end(); ++i) {
+      Part& part = *kept[i];
+      {
+        const std::lock_guard<std::mutex> lock(shared_mutex);
+        progress("remesh", part.name, double(remeshed_parts++) / kept.size());
       }
-      return ok;
-    };
-    bool ok = remesh_and_verify(part.warnings, false);
-    if (ok && part.remeshed && options.project_onto_source && !part.sizing.empty()) {
-      // Finer where the result strays from the source between its vertices, up to three rounds.
-      // A round is kept only when it verifies, lowers the largest error by 5% at least (it
-      // cannot where the error is not the chord's: surface between two sheets that stage 1
-      // joined, a source rougher than half a voxel) and the part stays within 2.5 times the
-      // triangles of its first remesh; else the part keeps the surface before it.
-      const std::size_t budget = 5 * part.result.triangles.size() / 2;
-      OffSource off = measure_off_source(part, options);
-      const std::size_t first_over = off.over;
-      const double first_largest = off.largest;
-      int kept = 0;
-      nlohmann::json dropped_because = nullptr;
-      for (int round = 1; round <= 3 && off.over > 0; ++round) {
-        Part::Saved before = part.save();  // a result and the sizing that made it
-        lower_sizing(part, off.wanted, options);
-        std::vector<std::string> warnings;
-        std::string dropped;
-        OffSource next;
-        if (!remesh_and_verify(warnings, true)) {
-          dropped = part.failures.front();
-        } else if (next = measure_off_source(part, options); next.largest > 0.95 * off.largest) {
-          dropped = fmt::format("the largest error went from {:.3g} to {:.3g} voxels", off.largest / part.voxel_size,
-                                next.largest / part.voxel_size);
-        } else if (part.result.triangles.size() > budget) {
-          dropped = fmt::format("{} triangles, over the budget of {}", part.result.triangles.size(), budget);
+      // Remeshes; where a few triangles fold through each other, remeshes finer around them only.
+      auto remesh_and_verify = [&](std::vector<std::string>& warnings, bool from_result) {
+        bool ok = process(part, 1.0, 1.0, options, from_result);
+        for (int round = 1; !ok && round <= 2; ++round) {
+          const std::size_t pairs = add_trouble(part);
+          if (pairs == 0) break;
+          warnings.push_back(fmt::format("remeshed again, finer around {} self-intersecting triangle pairs", pairs));
+          ok = process(part, 1.0, 1.0, options, from_result);
+          part.report["remesh"]["refined_around_self_intersections"] = round;
         }
-        if (!dropped.empty()) {
-          part.restore(std::move(before));
-          part.failures.clear();
-          dropped_because = fmt::format("round {}: {}", round, dropped);
-          break;
+        return ok;
+      };
+      bool ok = remesh_and_verify(part.warnings, false);
+      if (ok && part.remeshed && options.project_onto_source && !part.sizing.empty()) {
+        // Finer where the result strays from the source between its vertices, up to three rounds.
+        // A round is kept only when it verifies, lowers the largest error by 5% at least (it
+        // cannot where the error is not the chord's: surface between two sheets that stage 1
+        // joined, a source rougher than half a voxel) and the part stays within 2.5 times the
+        // triangles of its first remesh; else the part keeps the surface before it.
+        const std::size_t budget = 5 * part.result.triangles.size() / 2;
+        OffSource off = measure_off_source(part, options);
+        const std::size_t first_over = off.over;
+        const double first_largest = off.largest;
+        int kept = 0;
+        nlohmann::json dropped_because = nullptr;
+        for (int round = 1; round <= 3 && off.over > 0; ++round) {
+          Part::Saved before = part.save();  // a result and the sizing that made it
+          lower_sizing(part, off.wanted, options);
+          std::vector<std::string> warnings;
+          std::string dropped;
+          OffSource next;
+          if (!remesh_and_verify(warnings, true)) {
+            dropped = part.failures.front();
+          } else if (next = measure_off_source(part, options); next.largest > 0.95 * off.largest) {
+            dropped = fmt::format("the largest error went from {:.3g} to {:.3g} voxels", off.largest / part.voxel_size,
+                                  next.largest / part.voxel_size);
+          } else if (part.result.triangles.size() > budget) {
+            dropped = fmt::format("{} triangles, over the budget of {}", part.result.triangles.size(), budget);
+          }
+          if (!dropped.empty()) {
+            part.restore(std::move(before));
+            part.failures.clear();
+            dropped_because = fmt::format("round {}: {}", round, dropped);
+            break;
+          }
+          part.warnings.insert(part.warnings.end(), warnings.begin(), warnings.end());
+          kept = round;
+          off = std::move(next);
         }
-        part.warnings.insert(part.warnings.end(), warnings.begin(), warnings.end());
-        kept = round;
-        off = std::move(next);
+        part.report["remesh"]["refined_off_source"] = {
+            {"first_triangles_over_tolerance", first_over},
+            {"first_largest_error_voxels", first_largest / part.voxel_size},
+            {"largest_error_voxels", off.largest / part.voxel_size},
+            {"tolerance_voxels", sizing_bounds(part, options).tolerance / part.voxel_size},
+            {"rounds_kept", kept},
+            {"dropped", dropped_because}};
       }
-      part.report["remesh"]["refined_off_source"] = {
-          {"first_triangles_over_tolerance", first_over},
-          {"first_largest_error_voxels", first_largest / part.voxel_size},
-          {"largest_error_voxels", off.largest / part.voxel_size},
-          {"tolerance_voxels", sizing_bounds(part, options).tolerance / part.voxel_size},
-          {"rounds_kept", kept},
-          {"dropped", dropped_because}};
+      if (!ok) {
+        part.warnings.push_back("remeshed again at half the edge length: the first result was not simulation ready (" +
+                                part.failures.front() + ")");
+        ok = process(part, 0.5, 0.5, options);
+      }
+      if (!ok && options.project_onto_source) {
+        // Where two sheets of the source run closer than the edge length (thin walls), projecting
+        // onto the source can fold the remesh through itself; the isosurface is free of that.
+        part.warnings.push_back("remeshed onto the isosurface instead of the source: the finer result was not simulation "
+                                "ready (" + part.failures.front() + ")");
+        ConvertOptions onto_isosurface = options;
+        onto_isosurface.project_onto_source = false;
+        ok = process(part, 0.5, 0.5, onto_isosurface);
+        part.report["remesh"]["fallback"] = "onto the isosurface";
+      }
+      if (!ok) {
+        // Last resort: the isosurface itself, closed and free of self-intersections by construction,
+        // with poorer triangles than a remesh.
+        part.warnings.push_back("kept the unremeshed isosurface: remeshing did not give a simulation-ready surface (" +
+                                part.failures.front() + ")");
+        part.result = part.isosurface;
+        part.remeshed = false;
+        part.report["remesh"]["fallback"] = "isosurface";
+        const auto t_verify = Clock::now();
+        double tetgen = 0;
+        verify_part(part, options.run_tetgen, &tetgen);
+        add_seconds(0, seconds_since(t_verify), tetgen);
+      }
     }
-    if (!ok) {
-      part.warnings.push_back("remeshed again at half the edge length: the first result was not simulation ready (" +
-                              part.failures.front() + ")");
-      ok = process(part, 0.5, 0.5, options);
-    }
-    if (!ok && options.project_onto_source) {
-      // Where two sheets of the source run closer than the edge length (thin walls), projecting
-      // onto the source can fold the remesh through itself; the isosurface is free of that.
-      part.warnings.push_back("remeshed onto the isosurface instead of the source: the finer result was not simulation "
-                              "ready (" + part.failures.front() + ")");
-      ConvertOptions onto_isosurface = options;
-      onto_isosurface.project_onto_source = false;
-      ok = process(part, 0.5, 0.5, onto_isosurface);
-      part.report["remesh"]["fallback"] = "onto the isosurface";
-    }
-    if (!ok) {
-      // Last resort: the isosurface itself, closed and free of self-intersections by construction,
-      // with poorer triangles than a remesh.
-      part.warnings.push_back("kept the unremeshed isosurface: remeshing did not give a simulation-ready surface (" +
-                              part.failures.front() + ")");
-      part.result = part.isosurface;
-      part.remeshed = false;
-      part.report["remesh"]["fallback"] = "isosurface";
-      const auto t_verify = Clock::now();
-      verify_part(part, options.run_tetgen, &tetgen_seconds);
-      verify_seconds += seconds_since(t_verify);
-    }
-  }
+  });
   // Between parts: parts whose triangles still meet are remeshed finer near their contact.
   auto cross_part_pairs = [&](std::vector<std::size_t>& per_part, std::map<std::pair<Index, Index>, std::size_t>& touching) {
     sdf::TriangleSoup all;
@@ -1717,11 +1754,25 @@ ConvertResult convert(const Mesh& source, const ConvertOptions& options) {
     t0 = Clock::now();
     const auto textures = diffuse_textures(source);
     std::vector<sdf::TriangleSoup> stage1(kept.size());
-    for (std::size_t i = 0; i < kept.size(); ++i) {
-      progress("uv", kept[i]->name, double(i) / kept.size());
-      stage1[i] = kept[i]->result;
-      transfer_part_uvs(*kept[i], uv_mode, tri, options, texture_size(*kept[i], options, source, textures), &uv_tetgen_seconds);
-    }
+    for (std::size_t i = 0; i < kept.size(); ++i) stage1[i] = kept[i]->result;
+    // Parts side by side: each part's transfer reads only its own surface, its source and the
+    // (const) contact trees, and most of a cut runs on one core (sofa_teeth: 32 parts).
+    std::vector<double> part_tetgen_seconds(kept.size(), 0.0);
+    std::mutex progress_mutex;
+    std::size_t parts_done = 0;
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, kept.size(), 1), [&](const tbb::blocked_range<std::size_t>& r) {
+      for (std::size_t i = r.begin(); i != r.end(); ++i) {
+        {
+          const std::lock_guard<std::mutex> lock(progress_mutex);
+          progress("uv", kept[i]->name, double(parts_done) / kept.size());
+        }
+        transfer_part_uvs(*kept[i], uv_mode, tri, options, texture_size(*kept[i], options, source, textures),
+                          &part_tetgen_seconds[i]);
+        const std::lock_guard<std::mutex> lock(progress_mutex);
+        ++parts_done;
+      }
+    });
+    for (const double s : part_tetgen_seconds) uv_tetgen_seconds += s;
     // The cut moved surfaces: parts that now meet another go back to their stage 1 surface with
     // island labelling (same positions as before, which were disjoint).
     if (uv_mode == uv::TransferMode::cut && kept.size() > 1) {

@@ -20,6 +20,7 @@
 #include <cstdio>
 #include <stdexcept>
 #include <cstring>
+#include <mutex>
 #include <numeric>
 #include <vector>
 
@@ -160,6 +161,10 @@ ChildOutcome run_in_child(const std::vector<Vec3>& points, const std::vector<Tri
   // is a verdict on the surface, never the end of simready. TetGen's own words come back through
   // its standard output.
   ChildOutcome outcome;
+  // One child at a time: a child forked while another's pipes are open would inherit their write
+  // ends and hold them open, so parts checked side by side would wait on each other's TetGen.
+  static std::mutex one_child;
+  const std::lock_guard<std::mutex> lock(one_child);
   int report_pipe[2], text_pipe[2];
   if (::pipe(report_pipe) != 0 || ::pipe(text_pipe) != 0) throw std::runtime_error("tetgen: cannot create a pipe");
   std::fflush(nullptr);

@@ -462,6 +462,29 @@ Host SourceAtlas::locate(const Vec3& query, const Vec3& normal, Index chart) con
   const bool facing = !oriented || normal_[base.triangle].dot(normal) >= kFacing;
   if ((chart == kNone || chart_[base.triangle] == chart) && facing) return base;
 
+  // A chart of a few triangles (sofa_teeth: every triangle its own chart) is searched whole: the
+  // widening search below would gather the hundreds of other charts' triangles around it at each
+  // round. The same host, up to ties at equal distance (a point on an edge two of the chart's
+  // triangles share): the closest eligible host of the chart facing the same way within the
+  // search's widest radius, else the closest triangle of the chart.
+  constexpr std::size_t kSmallChart = 32;
+  if (chart != kNone && chart < chart_triangles_.size() && chart_triangles_[chart].size() <= kSmallChart) {
+    const double widest = base.distance + typical_edge_ * std::ldexp(0.5, 5);
+    Host best;
+    best.distance = std::numeric_limits<double>::infinity();
+    for (Index f : chart_triangles_[chart]) {
+      if (!host_[f] || (oriented && normal_[f].dot(normal) < kFacing)) continue;
+      const Triangle& t = triangles_[f];
+      Vec3 bary;
+      const Vec3 p = closest_point_on_triangle(query, points_[t[0]], points_[t[1]], points_[t[2]], &bary);
+      const double d = (p - query).norm();
+      if (d < best.distance) best = {f, bary, p, d};
+    }
+    if (best.found() && best.distance <= widest) return best;
+    Host h = closest_of(query, chart_triangles_[chart], chart);
+    return h.found() ? h : base;
+  }
+
   // Search the neighbourhood, wider and wider, for a host of the chart that faces the same way
   // (or, failing that, any host of the chart).
   std::vector<Index> near, mapped;

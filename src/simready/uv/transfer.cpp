@@ -377,7 +377,8 @@ bool turned_away(const SourceAtlas& atlas, const Vec3& normal, const Host& host)
 
 }  // namespace
 
-void flag_created(const SourceAtlas& atlas, UVSurface& s, double created_distance, bool turned) {
+void flag_created(const SourceAtlas& atlas, UVSurface& s, double created_distance, bool turned,
+                  const std::function<bool(const Vec3&)>& cut_against) {
   s.created.resize(s.triangles.size());
   // Judged by the triangle's normal and by the surface's around it (the mean of its corners'
   // vertex normals), created only when both turn away: an isosurface left unremeshed over a
@@ -393,6 +394,10 @@ void flag_created(const SourceAtlas& atlas, UVSurface& s, double created_distanc
       return;
     }
     s.created[t] = 0;
+    if (cut_against && cut_against(c)) {
+      s.created[t] = kCreatedContact;
+      return;
+    }
     if (!turned || !turned_away(atlas, own, h)) return;
     Vec3 around = normals[tri[0]] + normals[tri[1]] + normals[tri[2]];
     around = around.squaredNorm() > 0 ? Vec3(around.normalized()) : own;

@@ -150,7 +150,7 @@ UVSurface cut_along_seams(const SourceAtlas& atlas, const std::vector<Vec3>& poi
                           const std::vector<Triangle>& triangles, const TransferOptions& options);
 
 /// UVSurface::created values.
-constexpr char kCreatedFar = 1, kCreatedTurned = 2;
+constexpr char kCreatedFar = 1, kCreatedTurned = 2, kCreatedContact = 3;
 
 /// Whether a target triangle with this centroid and unit normal lies on surface stage 1 created,
 /// where the source has none to take UVs from:
@@ -174,7 +174,11 @@ constexpr double kCreatedFacingDegrees = 75, kSheetBackDegrees = 135;
 /// faces). The transfers themselves flag only kCreatedFar (\p turned false): the turned
 /// triangles' UVs come from their charts like all others, and their new points take UVs from
 /// there too, where a far triangle's take them halfway along their edges.
-void flag_created(const SourceAtlas& atlas, UVSurface& s, double created_distance, bool turned = true);
+/// With \p cut_against (true at a point the disjoint cut made: within reach of a part made
+/// disjoint before this one), those triangles are kCreatedContact, contact faces between parts,
+/// even where the source runs within created_distance of them.
+void flag_created(const SourceAtlas& atlas, UVSurface& s, double created_distance, bool turned = true,
+                  const std::function<bool(const Vec3&)>& cut_against = {});
 
 /// Area-weighted unit vertex normals.
 std::vector<Vec3> vertex_normals(const std::vector<Vec3>& points, const std::vector<Triangle>& triangles);
