@@ -123,6 +123,9 @@ TEST(ConvertCli, BadOptionsExitWith2AndWriteNothing) {
   r = run_cli("convert '" + kExample + "' -o '" + out + "' --uv-jump -2");
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("--uv-jump"), std::string::npos) << r.err;
+  r = run_cli("convert '" + kExample + "' -o '" + out + "' --uv-bend -4");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("--uv-bend"), std::string::npos) << r.err;
   r = run_cli("convert '" + kExample + "' -o '" + out + "' --snap-ratio 0");
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("--snap-ratio"), std::string::npos) << r.err;

@@ -45,6 +45,33 @@ Mesh cube_with_six_charts() {
   return triangulate(m);
 }
 
+/// The unit cube with its four sides in one chart, a band wrapped around them (a quarter of the
+/// texture's width per side, the band's seam on the edge x = y = 0), and a chart per cap.
+Mesh cube_with_a_wrapped_band() {
+  Mesh m;
+  m.part_names = {"cube"};
+  for (int i = 0; i < 8; ++i) m.points.emplace_back(i & 1, (i >> 1) & 1, (i >> 2) & 1);
+  const Index around[5] = {0, 1, 3, 2, 0};  // (0,0) (1,0) (1,1) (0,1) on z = 0, then back
+  for (int k = 0; k <= 4; ++k)
+    for (int z = 0; z < 2; ++z) m.uvs.emplace_back(k / 4.0, 0.5 * z);  // uv 2k + z
+  for (int k = 0; k < 4; ++k) {
+    const Index side[4] = {around[k], around[k + 1], static_cast<Index>(around[k + 1] + 4), static_cast<Index>(around[k] + 4)};
+    const Index uv[4] = {static_cast<Index>(2 * k), static_cast<Index>(2 * k + 2), static_cast<Index>(2 * k + 3),
+                         static_cast<Index>(2 * k + 1)};
+    m.add_face(side, uv, 4, 0, kNone);
+  }
+  for (int cap = 0; cap < 2; ++cap) {
+    const Index top[4] = {4, 5, 7, 6}, bottom[4] = {0, 2, 3, 1};
+    Index uv[4];
+    for (int k = 0; k < 4; ++k) {
+      uv[k] = static_cast<Index>(m.uvs.size());
+      m.uvs.emplace_back(0.5 * cap + (k == 1 || k == 2 ? 0.4 : 0.0), 0.6 + (k >= 2 ? 0.4 : 0.0));
+    }
+    m.add_face(cap ? top : bottom, uv, 4, 0, kNone);
+  }
+  return triangulate(m);
+}
+
 /// A torus (ring radius 1, tube radius 0.4) whose UVs are its (u, v) parameters: one island
 /// whose two wrap seams (around the ring and around the tube) are slits closed into loops, with
 /// no end an extension could start from. \p ring x \p tube quads.
@@ -166,6 +193,31 @@ TEST(SourceAtlas, CubeFacesAreSixChartsMeetingAtEightJunctions) {
   // Restricted to another chart, the closest point of that chart (on the shared edge or beyond).
   const uv::Host other = atlas.locate(Vec3(1.01, 0.5, 0.5), Vec3(1, 0, 0), atlas.chart(atlas.locate(Vec3(0.5, 0.5, -0.01)).triangle));
   EXPECT_GT(other.distance, 0.5);
+}
+
+TEST(SourceAtlas, BendCutsSplitABandWrappedAroundACubeAtItsCreases) {
+  const Mesh cube = cube_with_a_wrapped_band();
+  const uv::SourceAtlas plain(cube, {});
+  EXPECT_EQ(plain.num_islands(), 3u);
+  EXPECT_EQ(plain.slit_edges(), 1u);  // the band's seam, inside its island
+  EXPECT_EQ(plain.num_charts(), 4u);  // the band split in two so that the seam's sides part
+  EXPECT_EQ(plain.bend_edges(), 0u);
+  // Across each of the band's three creases its map changes by 256 texels per unit at 1024^2,
+  // so a rounding of 0.1 in radius over the right angle misses it by 256 * 0.1 * (pi/2) / 2 =
+  // 20 texels: cut at 4, not at 25; the flat diagonals of the sides never.
+  uv::BendCuts bends;
+  bends.min_texels = 4;
+  bends.voxel = 0.1;
+  const uv::SourceAtlas cut(cube, {}, bends);
+  EXPECT_EQ(cut.bend_edges(), 3u);
+  EXPECT_EQ(cut.num_islands(), 3u);
+  EXPECT_EQ(cut.num_charts(), 6u);  // the band's four sides, the two caps
+  EXPECT_EQ(cut.seam_edges(), plain.seam_edges());
+  EXPECT_EQ(cut.slit_edges(), 1u);
+  bends.min_texels = 25;
+  const uv::SourceAtlas uncut(cube, {}, bends);
+  EXPECT_EQ(uncut.bend_edges(), 0u);
+  EXPECT_EQ(uncut.num_charts(), 4u);
 }
 
 TEST(SourceAtlas, LocateInAChartOfOneTriangleFindsThatTriangle) {
@@ -1237,6 +1289,30 @@ TEST(UVTransfer, KinkCutsHalveTheBrokenFacesOfTheSpidersPrismLeg) {
   // Measured: 8.6% without, 3.8% with (the tip, thinner than four voxels, and the root keep most).
   EXPECT_GT(without, 6.0);
   EXPECT_LT(with, 0.6 * without);
+}
+
+TEST(UVTransfer, BendCutsAlongTheSpidersPrismLegLeaveAFractionOfItsFacesBroken) {
+  // The same leg: with --uv-bend its creases are cut like seams, so that the output has an edge
+  // along each one and no triangle reaches over two faces of the prism whose maps differ.
+  SIMREADY_REQUIRE_MODEL(path, "broken_uv/assimp_spider/spider.obj");
+  const Mesh leg = one_part(io::read_mesh(path), "Bein1Li");
+  std::vector<std::size_t> slits;
+  auto broken = [&](double bend) {
+    pipeline::ConvertOptions o;
+    o.uv_bend_texels = bend;
+    const auto result = pipeline::convert(leg, o);
+    for (const auto& f : result.failures) ADD_FAILURE() << f;
+    EXPECT_TRUE(result.report["total"]["simulation_ready"].get<bool>());
+    const auto& uv = result.report["parts"][0]["uv"];
+    EXPECT_EQ(uv["source_bend_edges"].get<std::size_t>() > 0, bend > 0);
+    slits.push_back(uv["source_slit_edges"].get<std::size_t>());
+    return transferred(result.report)["broken_faces_percent"].get<double>();
+  };
+  const double without = broken(0), with = broken(4);
+  // Measured: 10.1% without, 0.9% with (56 of the leg's 127 edges inside charts cut).
+  EXPECT_EQ(slits[0], slits[1]) << "bends are counted apart from the source's slits";
+  EXPECT_GT(without, 6.0);
+  EXPECT_LT(with, 0.25 * without);
 }
 
 TEST(UVTransfer, ToothWhoseEveryTriangleIsItsOwnChartIsCutAlongEveryEdgeOfItsSource) {

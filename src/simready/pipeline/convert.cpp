@@ -973,13 +973,19 @@ constexpr double kBisectTolerance = 0.5;
 void transfer_part_uvs(Part& part, uv::TransferMode mode, const Mesh& tri, const ConvertOptions& options,
                        std::array<double, 2> texels, double* tetgen_seconds) {
   const auto t0 = Clock::now();
-  uv::SourceAtlas atlas(tri, part.source_parts);
+  uv::BendCuts bends;
+  bends.min_texels = options.uv_bend_texels;
+  bends.voxel = part.voxel_size;
+  bends.texture_width = texels[0];
+  bends.texture_height = texels[1];
+  uv::SourceAtlas atlas(tri, part.source_parts, mode == uv::TransferMode::cut ? bends : uv::BendCuts{});
   nlohmann::json& j = part.report["uv"];
   j = {{"mode", uv::to_string(mode)},
        {"source_islands", atlas.num_islands()},
        {"source_sheets", atlas.num_charts()},
        {"source_seam_edges", atlas.seam_edges()},
        {"source_slit_edges", atlas.slit_edges()},
+       {"source_bend_edges", atlas.bend_edges()},
        {"slit_extension_edges", atlas.extension_edges()},
        {"unseparated_slit_edges", atlas.unseparated_slit_edges()},
        {"source_junctions", atlas.num_junctions()}};

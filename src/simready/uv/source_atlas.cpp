@@ -161,7 +161,7 @@ std::size_t split_sheets_at_unseparated_slits(const std::vector<Vec3>& points, c
 
 }  // namespace
 
-SourceAtlas::SourceAtlas(const Mesh& tri, const std::vector<Index>& parts) {
+SourceAtlas::SourceAtlas(const Mesh& tri, const std::vector<Index>& parts, const BendCuts& bends) {
   std::vector<char> wanted(tri.part_names.size(), parts.empty() ? 1 : 0);
   for (Index p : parts)
     if (p < wanted.size()) wanted[p] = 1;
@@ -220,8 +220,34 @@ SourceAtlas::SourceAtlas(const Mesh& tri, const std::vector<Index>& parts) {
       if (triangles_[f][k] == p) return uvs_[f][k];
     return uvs_[f][0];
   };
+  // The UV error a rounding of the crease between f and g (one voxel in radius) makes: the
+  // texels the map changes across the edge per unit length, times the arc's half length.
+  const double min_turn = std::cos(bends.min_degrees * M_PI / 180);
+  auto bend_texels = [&](Index f, Index g, Index lo, Index hi) {
+    const Vec3 nf = (points_[triangles_[f][1]] - points_[triangles_[f][0]]).cross(points_[triangles_[f][2]] - points_[triangles_[f][0]]);
+    const Vec3 ng = (points_[triangles_[g][1]] - points_[triangles_[g][0]]).cross(points_[triangles_[g][2]] - points_[triangles_[g][0]]);
+    if (!(nf.squaredNorm() > 0 && ng.squaredNorm() > 0)) return 0.0;
+    const double cosine = nf.normalized().dot(ng.normalized());
+    if (cosine > min_turn) return 0.0;
+    const Vec3 edge = (points_[hi] - points_[lo]).normalized();
+    double rate = 0;
+    for (Index t : {f, g}) {
+      Index other = kNone;
+      for (Index p : triangles_[t])
+        if (p != lo && p != hi) other = p;
+      if (other == kNone) continue;
+      const Vec3 r = points_[other] - points_[lo];
+      const double along = r.dot(edge), height = (r - along * edge).norm();
+      if (!(height > 0)) continue;
+      const double s = along / (points_[hi] - points_[lo]).norm();
+      const Vec2 foot = uv_of(t, lo) + s * (uv_of(t, hi) - uv_of(t, lo));
+      const Vec2 d = uv_of(t, other) - foot;
+      rate = std::max(rate, std::hypot(d.x() * bends.texture_width, d.y() * bends.texture_height) / height);
+    }
+    return rate * bends.voxel * std::acos(std::clamp(cosine, -1.0, 1.0)) / 2;
+  };
   // Every edge: a barrier (boundary, non-manifold, between charts or UV regions, a seam between
-  // charts), a slit, or an interior edge of a chart that paths may follow.
+  // charts), a slit (or a bend cut as one), or an interior edge of a chart that paths may follow.
   const std::size_t np = points_.size();
   std::vector<char> on_barrier(np, 0);
   std::vector<std::vector<std::pair<Index, double>>> interior(np);
@@ -239,8 +265,10 @@ SourceAtlas::SourceAtlas(const Mesh& tri, const std::vector<Index>& parts) {
                         (uv_of(f, lo) != uv_of(g, lo) || uv_of(f, hi) != uv_of(g, hi));
       if (chart_[f] != kNone && chart_[f] == chart_[g]) {
         barrier = false;
-        if (seam) {
-          ++slit_edges_;
+        const bool bend = !seam && bends.min_texels > 0 && bend_texels(f, g, lo, hi) >= bends.min_texels;
+        bend_edges_ += bend;
+        if (seam || bend) {
+          slit_edges_ += seam;
           slits.emplace_back(lo, hi);
         } else {
           const double len = (points_[lo] - points_[hi]).norm();

@@ -29,13 +29,30 @@ struct Host {
   bool found() const { return triangle != kNone; }
 };
 
+/// Creases of the source where a chart's map bends (the texture wraps around the crease, as on
+/// a prism whose faces it covers in turn), to be cut like seams: an output that rounds the
+/// crease by a fraction of a voxel, or runs a chord under it, lands on points whose UVs its
+/// linear interpolation cannot follow, and only an output edge along the crease keeps each
+/// triangle over one face. An edge inside a chart is cut when its faces turn by at least
+/// min_degrees and rate * voxel * angle / 2 >= min_texels, rate being the map's change across
+/// the edge (texels per unit length, the larger of its two faces'): the UV error of a rounding
+/// one voxel in radius. Small turns count: on the assimp spider's leg, the 56 edges over 4
+/// texels at 1 degree leave 0.9% of its faces broken, the 56 over 1 texel at 20 degrees 8.5%.
+struct BendCuts {
+  double min_texels = 0;  ///< 0: no bend cuts
+  double min_degrees = 1;
+  double voxel = 0;
+  double texture_width = 1024, texture_height = 1024;
+};
+
 class SourceAtlas {
  public:
   /// The triangles of the given parts of \p triangulated (all parts when empty), positions welded
   /// exactly (so seams stored as split vertices are seen), oriented consistently outwards
-  /// (orient_consistently, UVs following their corners) and labelled by chart.
+  /// (orient_consistently, UVs following their corners) and labelled by chart; with \p bends,
+  /// the charts are cut along the creases where their maps bend too (see BendCuts).
   /// \pre every face of \p triangulated is a triangle
-  SourceAtlas(const Mesh& triangulated, const std::vector<Index>& parts);
+  SourceAtlas(const Mesh& triangulated, const std::vector<Index>& parts, const BendCuts& bends = {});
   ~SourceAtlas();
   SourceAtlas(SourceAtlas&&) noexcept;
   SourceAtlas& operator=(SourceAtlas&&) noexcept;
@@ -101,6 +118,9 @@ class SourceAtlas {
   const Junction* nearest_junction(const Vec3& query, double max_distance) const;
   std::size_t num_junctions() const { return junctions_.size(); }
   std::size_t slit_edges() const { return slit_edges_; }
+  /// Edges inside charts cut because the map bends there (BendCuts), counted apart from the slits
+  /// they are cut as.
+  std::size_t bend_edges() const { return bend_edges_; }
   /// Edges added to extend slits to their chart's border (see the constructor), and slit edges
   /// whose two sides still lie in one sheet.
   std::size_t extension_edges() const { return extension_edges_; }
@@ -123,6 +143,7 @@ class SourceAtlas {
   std::vector<char> host_;
   std::size_t num_hosts_ = 0;
   std::size_t seam_edges_ = 0, slit_edges_ = 0, extension_edges_ = 0, unseparated_slit_edges_ = 0, islands_ = 0;
+  std::size_t bend_edges_ = 0;
   std::unique_ptr<TriangleBVH> tree_;  ///< over the hosts
   std::vector<Index> tree_triangle_;   ///< tree triangle -> atlas triangle
   double typical_edge_ = 0;
