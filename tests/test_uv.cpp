@@ -1283,11 +1283,21 @@ TEST(UVTransfer, KinkCutsHalveTheBrokenFacesOfTheSpidersPrismLeg) {
     EXPECT_TRUE(result.report["total"]["simulation_ready"].get<bool>());
     const auto& part = result.report["parts"][0];
     EXPECT_EQ(part["uv"]["cut"]["kink_cuts"].get<std::size_t>() > 0, kink > 0);
+    // Without kinks the refinement's rounds come out over the budget even with the lowering
+    // halved: one is made on the broken faces only and kept (687 -> 410 broken faces measured).
+    if (kink == 0) {
+      const auto& refined = part["uv"]["cut"]["refined_uv"];
+      EXPECT_GE(refined.value("broken_only_rounds", 0), 1) << refined.dump();
+      EXPECT_LT(refined["broken_faces"].get<double>(), 0.8 * refined["first_broken_faces"].get<double>());
+    }
+    std::printf("[ info     ] kink %.0f: %.3f%% broken, refinement %s\n", kink,
+                transferred(result.report)["broken_faces_percent"].get<double>(), part["uv"]["cut"]["refined_uv"].dump().c_str());
     return transferred(result.report)["broken_faces_percent"].get<double>();
   };
   const double without = broken(0), with = broken(1);
-  // Measured: 8.6% without, 3.8% with (the tip, thinner than four voxels, and the root keep most).
-  EXPECT_GT(without, 6.0);
+  // Measured: 2.3% without, 0.53% with (8.6% and 3.8% before the refinement's round on the
+  // broken faces only; the tip, thinner than four voxels, and the root keep most).
+  EXPECT_GT(without, 1.5);
   EXPECT_LT(with, 0.6 * without);
 }
 
@@ -1306,12 +1316,14 @@ TEST(UVTransfer, BendCutsAlongTheSpidersPrismLegLeaveAFractionOfItsFacesBroken) 
     const auto& uv = result.report["parts"][0]["uv"];
     EXPECT_EQ(uv["source_bend_edges"].get<std::size_t>() > 0, bend > 0);
     slits.push_back(uv["source_slit_edges"].get<std::size_t>());
+    std::printf("[ info     ] bend %.0f: %.3f%% broken, refinement %s\n", bend,
+                transferred(result.report)["broken_faces_percent"].get<double>(), uv["cut"]["refined_uv"].dump().c_str());
     return transferred(result.report)["broken_faces_percent"].get<double>();
   };
   const double without = broken(0), with = broken(4);
-  // Measured: 10.1% without, 0.9% with (56 of the leg's 127 edges inside charts cut).
+  // Measured: 2.3% without, 0.40% with.
   EXPECT_EQ(slits[0], slits[1]) << "bends are counted apart from the source's slits";
-  EXPECT_GT(without, 6.0);
+  EXPECT_GT(without, 1.5);
   EXPECT_LT(with, 0.25 * without);
 }
 

@@ -616,10 +616,12 @@ bool remesh_cut(Part& part, const uv::SourceAtlas& atlas, const uv::UVSurface& c
 /// more than options.uv_tolerance texels (a map that bends or grows denser within a triangle),
 /// the sizing field is lowered by sqrt(tolerance / error) (the interpolation error grows with the
 /// square of the length), the surface remeshed again with its seams hard and cut again: up to two
-/// rounds, each kept only when it verifies, has 10% less area over the tolerance and no more
-/// broken faces, and stays within twice the triangles (a round over that budget is tried once
-/// more with the lowering halved). Faces off by more than 64 texels straddle a seam the cut
-/// missed, which smaller triangles do not mend: they are left alone.
+/// rounds, each kept only when it verifies, has 10% less area over the tolerance, no more broken
+/// faces and no more faces over 64 texels, and stays within twice the
+/// triangles. A round over that budget is tried once more with the lowering halved, then, still
+/// over it, with only the broken faces' lengths lowered so (the faces the budget is best spent
+/// on; that round is judged by 10% fewer broken faces). Faces off by more than 64 texels
+/// straddle a seam the cut missed, which smaller triangles do not mend: they are left alone.
 /// \pre part.result is s's surface, verified; part.sizing is not empty
 /// \return the fidelity of s as it is on return (measured on the way), none when not refined.
 std::optional<metrics::UVFidelity> refine_uv_cut(Part& part, const uv::SourceAtlas& atlas, uv::UVSurface& s,
@@ -658,7 +660,9 @@ std::optional<metrics::UVFidelity> refine_uv_cut(Part& part, const uv::SourceAtl
                       {"first_broken_faces", f.transferred.broken_faces},
                       {"rounds_kept", 0}};
   int kept = 0;
-  bool softened = false;  // this round's lengths were moved halfway back to fit the budget
+  // How this round's lengths were brought back to fit the budget: 0 not, 1 moved halfway back,
+  // 2 lowered on the broken faces only.
+  int fitted = 0;
   for (int round = 0; round < 2 && std::any_of(wanted.begin(), wanted.end(), [](double w) { return w > 0; }); ++round) {
     const std::vector<double> sizing = part.sizing;
     const VerifiedPart verified = save_verified(part);  // s's surface
@@ -675,14 +679,24 @@ std::optional<metrics::UVFidelity> refine_uv_cut(Part& part, const uv::SourceAtl
     std::vector<double> next_wanted;
     try {
       const bool ready = remesh_cut(part, atlas, s, to, so, options, true, tetgen_seconds, &next, nullptr);
-      if (next.triangles.size() > budget && !softened) {
+      if (next.triangles.size() > budget && fitted < 2) {
         // Over the budget: once more with every lowered length halfway (geometrically) back to
-        // the triangle's own.
+        // the triangle's own, then with the broken faces' lengths only.
         take_back();
-        for (std::size_t t = 0; t < s.triangles.size(); ++t)
-          if (wanted[t] > 0) wanted[t] = std::sqrt(wanted[t] * mean_edge_length(s.points, s.triangles[t]));
-        softened = true;
+        if (fitted == 0) {
+          for (std::size_t t = 0; t < s.triangles.size(); ++t)
+            if (wanted[t] > 0) wanted[t] = std::sqrt(wanted[t] * mean_edge_length(s.points, s.triangles[t]));
+        } else {
+          for (std::size_t t = 0; t < s.triangles.size(); ++t)
+            if (!(f.faces[t].max_error > fo.broken_texels)) wanted[t] = 0.0;
+        }
+        ++fitted;
         --round;
+        if (std::none_of(wanted.begin(), wanted.end(), [](double w) { return w > 0; })) {
+          r["dropped"] = fmt::format("round {}: {} triangles, over the budget of {}, and no broken face to spend it on",
+                                     round + 2, next.triangles.size(), budget);
+          break;
+        }
         continue;
       }
       if (next.triangles.size() > budget) {
@@ -693,10 +707,19 @@ std::optional<metrics::UVFidelity> refine_uv_cut(Part& part, const uv::SourceAtl
         } else {
           g = metrics::measure_uv_fidelity(atlas, next, fo);
           next_wanted = wanted_lengths(next, g, &next_over, &next_area);
-          if (next_area > 0.9 * over_area || g.transferred.broken_faces > f.transferred.broken_faces)
-            dropped = fmt::format("{:.1f}% of the area over the tolerance (was {:.1f}%), {} broken faces (was {})",
+          // A round on the broken faces only is judged by them; none may add faces that
+          // straddle a seam (over 64 texels).
+          const bool gain = fitted == 2 ? g.transferred.broken_faces <= 0.9 * f.transferred.broken_faces
+                                        : next_area <= 0.9 * over_area;
+          auto straddling = [](const metrics::UVFidelity& h) {
+            return std::count_if(h.faces.begin(), h.faces.end(), [](const auto& face) { return face.max_error > 64; });
+          };
+          const auto straddle_before = straddling(f), straddle_after = straddling(g);
+          if (!gain || straddle_after > straddle_before || g.transferred.broken_faces > f.transferred.broken_faces)
+            dropped = fmt::format("{:.1f}% of the area over the tolerance (was {:.1f}%), {} broken faces (was {}), "
+                                  "{} over 64 texels (was {})",
                                   100 * next_area / part.area, 100 * over_area / part.area, g.transferred.broken_faces,
-                                  f.transferred.broken_faces);
+                                  f.transferred.broken_faces, straddle_after, straddle_before);
         }
       }
     } catch (const std::invalid_argument& e) {
@@ -707,8 +730,9 @@ std::optional<metrics::UVFidelity> refine_uv_cut(Part& part, const uv::SourceAtl
       r["dropped"] = fmt::format("round {}: {}", round + 1, dropped);
       break;
     }
-    r["softened_rounds"] = r.value("softened_rounds", 0) + (softened ? 1 : 0);
-    softened = false;
+    if (fitted == 1) r["softened_rounds"] = r.value("softened_rounds", 0) + 1;
+    if (fitted == 2) r["broken_only_rounds"] = r.value("broken_only_rounds", 0) + 1;
+    fitted = 0;
     s = std::move(next);
     f = std::move(g);
     over = next_over;
@@ -976,6 +1000,12 @@ void transfer_part_uvs(Part& part, uv::TransferMode mode, const Mesh& tri, const
   uv::BendCuts bends;
   bends.min_texels = options.uv_bend_texels;
   bends.voxel = part.voxel_size;
+  // Only creases longer than two output edges: an output with triangles as large as the
+  // source's crosses creases whichever way it is cut (on spot a cut at 4 texels changes the
+  // largest error 1.8 -> 2.4 texels for nothing); the prisms of a coarse model are what it mends.
+  const nlohmann::json& remesh = part.report["remesh"];
+  if (remesh.contains("target_edge_length") && remesh["target_edge_length"].is_number())
+    bends.min_length = 2 * remesh["target_edge_length"].get<double>();
   bends.texture_width = texels[0];
   bends.texture_height = texels[1];
   uv::SourceAtlas atlas(tri, part.source_parts, mode == uv::TransferMode::cut ? bends : uv::BendCuts{});

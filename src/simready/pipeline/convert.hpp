@@ -67,8 +67,9 @@ struct ConvertOptions {
   /// halve the broken faces of the spider's legs but move the smooth models' smallest angles and
   /// largest errors by more than their margins, see the README).
   double uv_kink_texels = 0.0;
-  /// cut: a crease of the source inside one chart where the map bends so that a rounding one
-  /// voxel in radius would miss it by this many texels (uv::BendCuts) is cut like a seam (0: never).
+  /// cut: a crease of the source inside one chart, longer than two target edge lengths, where the
+  /// map bends so that a rounding one voxel in radius would miss it by this many texels
+  /// (uv::BendCuts) is cut like a seam (0: never).
   double uv_bend_texels = 0.0;
   /// cut: an edge between two points of one seam whose middle lies farther than this (voxels)
   /// from one of the seam's charts than from the source is split (0: never, the default).

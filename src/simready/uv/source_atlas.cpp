@@ -226,7 +226,7 @@ SourceAtlas::SourceAtlas(const Mesh& tri, const std::vector<Index>& parts, const
   auto bend_texels = [&](Index f, Index g, Index lo, Index hi) {
     const Vec3 nf = (points_[triangles_[f][1]] - points_[triangles_[f][0]]).cross(points_[triangles_[f][2]] - points_[triangles_[f][0]]);
     const Vec3 ng = (points_[triangles_[g][1]] - points_[triangles_[g][0]]).cross(points_[triangles_[g][2]] - points_[triangles_[g][0]]);
-    if (!(nf.squaredNorm() > 0 && ng.squaredNorm() > 0)) return 0.0;
+    if (!(nf.squaredNorm() > 0 && ng.squaredNorm() > 0) || (points_[hi] - points_[lo]).norm() < bends.min_length) return 0.0;
     const double cosine = nf.normalized().dot(ng.normalized());
     if (cosine > min_turn) return 0.0;
     const Vec3 edge = (points_[hi] - points_[lo]).normalized();

@@ -41,6 +41,9 @@ struct Host {
 struct BendCuts {
   double min_texels = 0;  ///< 0: no bend cuts
   double min_degrees = 1;
+  /// Shorter edges are left: an output whose triangles are larger than the source's crosses
+  /// several creases whichever way it is cut (smaller triangles mend that, not cuts).
+  double min_length = 0;
   double voxel = 0;
   double texture_width = 1024, texture_height = 1024;
 };
