@@ -1100,8 +1100,14 @@ TEST(UVTransfer, BisectionStopsWhereSmallerTrianglesDoNotHelp) {
   ASSERT_TRUE(bisected.contains("stopped")) << bisected.dump();
   EXPECT_GT(bisected["first_area_percent_over_tolerance"].get<double>(), 20.0);
   EXPECT_LE(bisected["rounds"].get<int>(), 2);
-  const double before = part["uv"]["cut"]["triangles"].get<double>();
+  const double before = bisected["first_triangles"].get<double>();
   EXPECT_LT(part["quality"]["triangles"].get<double>(), 1.25 * before);
+  // Before it, the refinement keeps both rounds, judged by the broken faces' area and share,
+  // not their number (276 -> 308 broken faces in round 1 dropped it by number): measured 0.81%
+  // broken in the end, 1.24% when it was dropped.
+  const auto& refined = part["uv"]["cut"]["refined_uv"];
+  EXPECT_EQ(refined["rounds_kept"].get<int>(), 2) << refined.dump();
+  EXPECT_LT(transferred(cut)["broken_faces_percent"].get<double>(), 1.0);
   EXPECT_TRUE(cut["total"]["simulation_ready"].get<bool>());
 }
 

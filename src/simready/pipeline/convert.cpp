@@ -616,11 +616,12 @@ bool remesh_cut(Part& part, const uv::SourceAtlas& atlas, const uv::UVSurface& c
 /// more than options.uv_tolerance texels (a map that bends or grows denser within a triangle),
 /// the sizing field is lowered by sqrt(tolerance / error) (the interpolation error grows with the
 /// square of the length), the surface remeshed again with its seams hard and cut again: up to two
-/// rounds, each kept only when it verifies, has 10% less area over the tolerance, no more broken
-/// faces and no more faces over 64 texels, and stays within twice the
+/// rounds, each kept only when it verifies, has 10% less area over the tolerance, no more area
+/// of broken faces nor a larger share of them (not their number, which smaller triangles raise),
+/// no more faces over 64 texels unless it halves that share, and stays within twice the
 /// triangles. A round over that budget is tried once more with the lowering halved, then, still
 /// over it, with only the broken faces' lengths lowered so (the faces the budget is best spent
-/// on; that round is judged by 10% fewer broken faces). Faces off by more than 64 texels
+/// on; that round is judged by 10% less area of broken faces). Faces off by more than 64 texels
 /// straddle a seam the cut missed, which smaller triangles do not mend: they are left alone.
 /// \pre part.result is s's surface, verified; part.sizing is not empty
 /// \return the fidelity of s as it is on return (measured on the way), none when not refined.
@@ -649,6 +650,19 @@ std::optional<metrics::UVFidelity> refine_uv_cut(Part& part, const uv::SourceAtl
       wanted[t] = std::max(0.5 * min_length, 0.75 * mean_edge_length(P, tri) * std::sqrt(tolerance / e));
     }
     return wanted;
+  };
+  // The area of the faces on the source's surface whose UVs are broken, short of straddling a
+  // seam (over 64 texels: counted apart).
+  auto broken_area = [&](const uv::UVSurface& surface, const metrics::UVFidelity& h) {
+    double area = 0;
+    for (std::size_t t = 0; t < surface.triangles.size(); ++t) {
+      const float e = h.faces[t].max_error;
+      if (surface.created[t] || !(e > fo.broken_texels) || e > 64) continue;
+      const Triangle& tri = surface.triangles[t];
+      const auto& P = surface.points;
+      area += 0.5 * (P[tri[1]] - P[tri[0]]).cross(P[tri[2]] - P[tri[0]]).norm();
+    }
+    return area;
   };
   metrics::UVFidelity f = metrics::measure_uv_fidelity(atlas, s, fo);
   std::size_t over = 0;
@@ -707,19 +721,26 @@ std::optional<metrics::UVFidelity> refine_uv_cut(Part& part, const uv::SourceAtl
         } else {
           g = metrics::measure_uv_fidelity(atlas, next, fo);
           next_wanted = wanted_lengths(next, g, &next_over, &next_area);
-          // A round on the broken faces only is judged by them; none may add faces that
-          // straddle a seam (over 64 texels).
-          const bool gain = fitted == 2 ? g.transferred.broken_faces <= 0.9 * f.transferred.broken_faces
-                                        : next_area <= 0.9 * over_area;
+          // Broken faces are judged by their area and their share of the faces, not their
+          // number, which smaller triangles raise where the damage shrinks. A round on the
+          // broken faces only is judged by them. A round may add faces that straddle a seam
+          // (over 64 texels, which smaller triangles do not mend) only when it halves the share
+          // of broken faces.
+          const double broken_before = broken_area(s, f), broken_after = broken_area(next, g);
+          const bool gain = fitted == 2 ? broken_after <= 0.9 * broken_before : next_area <= 0.9 * over_area;
           auto straddling = [](const metrics::UVFidelity& h) {
             return std::count_if(h.faces.begin(), h.faces.end(), [](const auto& face) { return face.max_error > 64; });
           };
           const auto straddle_before = straddling(f), straddle_after = straddling(g);
-          if (!gain || straddle_after > straddle_before || g.transferred.broken_faces > f.transferred.broken_faces)
-            dropped = fmt::format("{:.1f}% of the area over the tolerance (was {:.1f}%), {} broken faces (was {}), "
-                                  "{} over 64 texels (was {})",
-                                  100 * next_area / part.area, 100 * over_area / part.area, g.transferred.broken_faces,
-                                  f.transferred.broken_faces, straddle_after, straddle_before);
+          const bool halved = g.transferred.broken_percent() <= 0.5 * f.transferred.broken_percent();
+          if (!gain || (straddle_after > straddle_before && !halved) || broken_after > broken_before ||
+              g.transferred.broken_percent() > f.transferred.broken_percent())
+            dropped = fmt::format("{:.1f}% of the area over the tolerance (was {:.1f}%), {:.2f}% broken (was {:.2f}%) "
+                                  "over {:.3f}% of the area (was {:.3f}%), {} faces over 64 texels (was {})",
+                                  100 * next_area / part.area, 100 * over_area / part.area,
+                                  g.transferred.broken_percent(), f.transferred.broken_percent(),
+                                  100 * broken_after / part.area, 100 * broken_before / part.area, straddle_after,
+                                  straddle_before);
         }
       }
     } catch (const std::invalid_argument& e) {
@@ -956,7 +977,8 @@ std::optional<metrics::UVFidelity> bisect_uv_strays(Part& part, const uv::Source
                       {"first_faces_over_tolerance", first_over}, {"faces_over_tolerance", last_over},
                       {"first_area_percent_over_tolerance", 100 * first_area_over},
                       {"area_percent_over_tolerance", 100 * area_before},
-                      {"first_max_texels", measured.transferred.max}, {"max_texels", f.transferred.max}};
+                      {"first_max_texels", measured.transferred.max}, {"max_texels", f.transferred.max},
+                      {"first_triangles", measured.faces.size()}};
   if (stalled) r["stopped"] = "a round cut the area over the tolerance by under a fifth";
   if (splits == 0) {
     report["bisected_uv"] = std::move(r);
