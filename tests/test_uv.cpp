@@ -163,15 +163,30 @@ metrics::UVFidelityOptions sheet_figures() {
   return fo;
 }
 
-nlohmann::json convert_uv(const std::string& path, const std::string& mode) {
-  pipeline::ConvertOptions o;
-  o.uv_transfer = mode;
-  const auto result = pipeline::convert(io::read_mesh(path), o);
+/// The report of converting \p mesh with \p o, every failure a test failure.
+nlohmann::json convert_report(const Mesh& mesh, const pipeline::ConvertOptions& o) {
+  const auto result = pipeline::convert(mesh, o);
   for (const auto& f : result.failures) ADD_FAILURE() << f;
   return result.report;
 }
 
+nlohmann::json convert_uv(const std::string& path, const std::string& mode) {
+  pipeline::ConvertOptions o;
+  o.uv_transfer = mode;
+  return convert_report(io::read_mesh(path), o);
+}
+
 const nlohmann::json& transferred(const nlohmann::json& report) { return report["total"]["uv_fidelity"]["transferred"]; }
+
+/// The share of broken faces (%) of a report that must be simulation ready, printed with the
+/// refinement's record under \p label.
+double ready_broken_percent(const nlohmann::json& report, const std::string& label) {
+  EXPECT_TRUE(report["total"]["simulation_ready"].get<bool>());
+  const double broken = transferred(report)["broken_faces_percent"].get<double>();
+  std::printf("[ info     ] %s: %.3f%% broken, refinement %s\n", label.c_str(), broken,
+              report["parts"][0]["uv"]["cut"]["refined_uv"].dump().c_str());
+  return broken;
+}
 
 }  // namespace
 
@@ -1284,10 +1299,8 @@ TEST(UVTransfer, KinkCutsHalveTheBrokenFacesOfTheSpidersPrismLeg) {
   auto broken = [&](double kink) {
     pipeline::ConvertOptions o;
     o.uv_kink_texels = kink;
-    const auto result = pipeline::convert(leg, o);
-    for (const auto& f : result.failures) ADD_FAILURE() << f;
-    EXPECT_TRUE(result.report["total"]["simulation_ready"].get<bool>());
-    const auto& part = result.report["parts"][0];
+    const nlohmann::json report = convert_report(leg, o);
+    const auto& part = report["parts"][0];
     EXPECT_EQ(part["uv"]["cut"]["kink_cuts"].get<std::size_t>() > 0, kink > 0);
     // Without kinks the refinement's rounds come out over the budget even with the lowering
     // halved: one is made on the broken faces only and kept (687 -> 410 broken faces measured).
@@ -1296,9 +1309,7 @@ TEST(UVTransfer, KinkCutsHalveTheBrokenFacesOfTheSpidersPrismLeg) {
       EXPECT_GE(refined.value("broken_only_rounds", 0), 1) << refined.dump();
       EXPECT_LT(refined["broken_faces"].get<double>(), 0.8 * refined["first_broken_faces"].get<double>());
     }
-    std::printf("[ info     ] kink %.0f: %.3f%% broken, refinement %s\n", kink,
-                transferred(result.report)["broken_faces_percent"].get<double>(), part["uv"]["cut"]["refined_uv"].dump().c_str());
-    return transferred(result.report)["broken_faces_percent"].get<double>();
+    return ready_broken_percent(report, "kink " + std::to_string(kink));
   };
   const double without = broken(0), with = broken(1);
   // Measured: 2.3% without, 0.53% with (8.6% and 3.8% before the refinement's round on the
@@ -1316,15 +1327,11 @@ TEST(UVTransfer, BendCutsAlongTheSpidersPrismLegLeaveAFractionOfItsFacesBroken) 
   auto broken = [&](double bend) {
     pipeline::ConvertOptions o;
     o.uv_bend_texels = bend;
-    const auto result = pipeline::convert(leg, o);
-    for (const auto& f : result.failures) ADD_FAILURE() << f;
-    EXPECT_TRUE(result.report["total"]["simulation_ready"].get<bool>());
-    const auto& uv = result.report["parts"][0]["uv"];
+    const nlohmann::json report = convert_report(leg, o);
+    const auto& uv = report["parts"][0]["uv"];
     EXPECT_EQ(uv["source_bend_edges"].get<std::size_t>() > 0, bend > 0);
     slits.push_back(uv["source_slit_edges"].get<std::size_t>());
-    std::printf("[ info     ] bend %.0f: %.3f%% broken, refinement %s\n", bend,
-                transferred(result.report)["broken_faces_percent"].get<double>(), uv["cut"]["refined_uv"].dump().c_str());
-    return transferred(result.report)["broken_faces_percent"].get<double>();
+    return ready_broken_percent(report, "bend " + std::to_string(bend));
   };
   const double without = broken(0), with = broken(4);
   // Measured: 2.3% without, 0.40% with.
