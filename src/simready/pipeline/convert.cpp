@@ -612,6 +612,9 @@ bool remesh_cut(Part& part, const uv::SourceAtlas& atlas, const uv::UVSurface& c
   }
 }
 
+/// A face whose UVs are off by more than this (texels) straddles a seam the cut missed.
+constexpr double kStraddleTexels = 64;
+
 /// Where a cut surface's UVs, linear inside each triangle, depart from the source's UV map by
 /// more than options.uv_tolerance texels (a map that bends or grows denser within a triangle),
 /// the sizing field is lowered by sqrt(tolerance / error) (the interpolation error grows with the
@@ -646,7 +649,7 @@ std::optional<metrics::UVFidelity> refine_uv_cut(Part& part, const uv::SourceAtl
       const auto& P = surface.points;
       ++*over;
       *area += 0.5 * (P[tri[1]] - P[tri[0]]).cross(P[tri[2]] - P[tri[0]]).norm();
-      if (e > 64) continue;
+      if (e > kStraddleTexels) continue;
       wanted[t] = std::max(0.5 * min_length, 0.75 * mean_edge_length(P, tri) * std::sqrt(tolerance / e));
     }
     return wanted;
@@ -657,10 +660,8 @@ std::optional<metrics::UVFidelity> refine_uv_cut(Part& part, const uv::SourceAtl
     double area = 0;
     for (std::size_t t = 0; t < surface.triangles.size(); ++t) {
       const float e = h.faces[t].max_error;
-      if (surface.created[t] || !(e > fo.broken_texels) || e > 64) continue;
-      const Triangle& tri = surface.triangles[t];
-      const auto& P = surface.points;
-      area += 0.5 * (P[tri[1]] - P[tri[0]]).cross(P[tri[2]] - P[tri[0]]).norm();
+      if (surface.created[t] || !(e > fo.broken_texels) || e > kStraddleTexels) continue;
+      area += 0.5 * triangle_normal(surface.points, surface.triangles[t]).norm();
     }
     return area;
   };
@@ -729,7 +730,7 @@ std::optional<metrics::UVFidelity> refine_uv_cut(Part& part, const uv::SourceAtl
           const double broken_before = broken_area(s, f), broken_after = broken_area(next, g);
           const bool gain = fitted == 2 ? broken_after <= 0.9 * broken_before : next_area <= 0.9 * over_area;
           auto straddling = [](const metrics::UVFidelity& h) {
-            return std::count_if(h.faces.begin(), h.faces.end(), [](const auto& face) { return face.max_error > 64; });
+            return std::count_if(h.faces.begin(), h.faces.end(), [](const auto& face) { return face.max_error > kStraddleTexels; });
           };
           const auto straddle_before = straddling(f), straddle_after = straddling(g);
           const bool halved = g.transferred.broken_percent() <= 0.5 * f.transferred.broken_percent();
