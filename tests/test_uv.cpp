@@ -276,6 +276,48 @@ TEST(SourceAtlas, LocateInAChartOfOneTriangleFindsThatTriangle) {
       }
 }
 
+TEST(SourceAtlas, LocateInAChartPrefersItsClosestHostToAFartherPartFacingTheQuery) {
+  // One chart folded into a U: a strip of unit quads along x at z = 0, a wall at x = 4, and the
+  // strip back at z = -1, facing the other way. A point 0.2 over the top strip whose surface
+  // faces away from it (a surface stage 1 turned back) lies on the top strip's part of the map:
+  // the bottom strip 1.2 away faces its way, but the facing only tells apart hosts within half
+  // an edge of the closest (sofa_head's ear took UVs 2.3 units off, 90 texels wrong, that way).
+  Mesh m;
+  m.part_names = {"u"};
+  const std::array<std::array<double, 2>, 10> path = {{{0, 0}, {1, 0}, {2, 0}, {3, 0}, {4, 0}, {4, -1}, {3, -1}, {2, -1}, {1, -1}, {0, -1}}};
+  for (std::size_t k = 0; k < path.size(); ++k)
+    for (int y = 0; y <= 1; ++y) {
+      m.points.emplace_back(path[k][0], y, path[k][1]);
+      m.uvs.emplace_back(0.1 * static_cast<double>(k), 0.5 * y);
+    }
+  for (Index k = 0; k + 1 < path.size(); ++k) {
+    const Index a = 2 * k, b = 2 * k + 2, c = 2 * k + 3, d = 2 * k + 1;
+    for (const std::array<Index, 3>& t : {std::array<Index, 3>{a, b, c}, std::array<Index, 3>{a, c, d}}) {
+      const Index tri[3] = {t[0], t[1], t[2]};
+      m.add_face(tri, tri, 3, 0, kNone);
+    }
+  }
+  const uv::SourceAtlas atlas(m, {});
+  ASSERT_EQ(atlas.num_charts(), 1u);
+  const Vec3 x(0.5, 0.5, 0.2);
+  const uv::Host top = atlas.locate(x);
+  ASSERT_TRUE(top.found());
+  EXPECT_NEAR(top.distance, 0.2, 1e-12);
+  const Vec3 turned = -atlas.normal(top.triangle);  // faces the bottom strip's way
+  for (const Index chart : {kNone, atlas.chart(top.triangle)}) {
+    const uv::Host h = atlas.locate(x, turned, chart);
+    ASSERT_TRUE(h.found());
+    EXPECT_NEAR(h.point.z(), 0.0, 1e-12) << "chart " << chart;
+    EXPECT_NEAR(h.distance, 0.2, 1e-12) << "chart " << chart;
+    EXPECT_NEAR((atlas.uv_at(h) - Vec2(0.05, 0.25)).norm(), 0.0, 1e-12) << "chart " << chart;
+  }
+  // Between the strips, facing the bottom strip's way: the bottom strip 0.6 away is within reach
+  // of the top strip 0.4 away, and is taken (the two sides of a thin sheet told apart).
+  const Vec3 between(0.5, 0.5, -0.4);
+  const uv::Host h = atlas.locate(between, atlas.normal(atlas.locate(Vec3(0.5, 0.5, -1.2)).triangle), atlas.chart(top.triangle));
+  EXPECT_NEAR(h.point.z(), -1.0, 1e-12);
+}
+
 TEST(SourceAtlas, FoldedTrianglesTurnAgainstTheirChartAndAMirroredChartIsNotFolded) {
   // A 2x2-quad square whose middle point's UV is pulled past the right border: the triangles
   // between it and the right column turn over; the chart's outline (its total area) does not.
@@ -810,6 +852,55 @@ TEST(UVFidelity, OrientationIsJudgedAgainstTheSheetWhoseUVsTheFaceCarries) {
   EXPECT_EQ(f.transferred.flipped_faces, 1u);
 }
 
+TEST(UVFidelity, AFaceOverTheBackOfItsHostCarriesItsUVsMirroredWithoutBeingFlipped) {
+  // One sheet over the unit square (z = 0, facing up, UV = 0.05 + 0.9 (x, y)) and three target
+  // faces just over it: one facing up with the host's UVs; one facing down (the back of the sheet
+  // that stage 1 thickens into a shell) with the host's UVs, which its reversed corners carry
+  // mirrored, as the texture is seen from behind: not flipped; and one facing down whose UVs are
+  // mirrored back to keep the host's orientation: flipped.
+  Mesh m;
+  m.part_names = {"sheet"};
+  for (int j = 0; j < 2; ++j)
+    for (int i = 0; i < 2; ++i) {
+      m.points.emplace_back(i, j, 0.0);
+      m.uvs.emplace_back(0.05 + 0.9 * i, 0.05 + 0.9 * j);
+    }
+  const Index q[4] = {0, 1, 3, 2};
+  m.add_face(q, q, 4, 0, kNone);
+  const uv::SourceAtlas atlas(triangulate(m), {});
+  ASSERT_GT(atlas.normal(0).z(), 0.9);
+  uv::UVSurface target;
+  auto add = [&](bool down, bool mirrored_back) {
+    std::array<Vec3, 3> corners = {Vec3(0.2, 0.2, 0.4e-3), Vec3(0.7, 0.3, 0.4e-3), Vec3(0.4, 0.8, 0.4e-3)};
+    if (down) std::swap(corners[1], corners[2]);
+    const Index first = static_cast<Index>(target.points.size());
+    std::array<Vec2, 3> uv;
+    for (int k = 0; k < 3; ++k) {
+      target.points.push_back(corners[k]);
+      uv[k] = Vec2(0.05 + 0.9 * corners[k].x(), 0.05 + 0.9 * corners[k].y());
+    }
+    if (mirrored_back) {
+      const double centre = (uv[0].x() + uv[1].x() + uv[2].x()) / 3.0;
+      for (Vec2& x : uv) x.x() = 2 * centre - x.x();
+    }
+    target.triangles.push_back({first, first + 1, first + 2});
+    target.uvs.push_back(uv);
+    target.chart.push_back(0);
+    target.created.push_back(0);
+  };
+  add(false, false);
+  add(true, false);
+  add(true, true);
+  const metrics::UVFidelity f = metrics::measure_uv_fidelity(atlas, target, sheet_figures());
+  EXPECT_LT(f.faces[0].max_error, 0.01);
+  EXPECT_LT(f.faces[1].max_error, 0.01);
+  EXPECT_FALSE(f.faces[0].flipped);
+  EXPECT_FALSE(f.faces[1].flipped);
+  EXPECT_TRUE(f.faces[2].flipped);
+  EXPECT_EQ(f.transferred.flipped_faces, 1u);
+  EXPECT_EQ(f.transferred.faces_over_host_backs, 2u);
+}
+
 TEST(UVFidelity, DensityIsJudgedAgainstTheHostsUnderTheFaceAndNotBelowTheTexel) {
   // One chart over the unit square in z = 0 as three strips along x; the middle strip
   // (x in [0.49, 0.51]) is compressed 20 times in u, as a sliver of a real atlas can be.
@@ -1126,26 +1217,26 @@ TEST(UVTransfer, BisectionStopsWhereSmallerTrianglesDoNotHelp) {
   EXPECT_TRUE(cut["total"]["simulation_ready"].get<bool>());
 }
 
-// sofa_man's remeshed cut met itself in 3 pairs of triangles, all made by the needle clean-up of
-// the second cut pushing a triangle through a sheet a quarter voxel away; the cut was then kept
-// unremeshed, with its slivers (51 flipped faces, 95.04% of the faces with density in [0.5, 2]).
-// Cut again avoiding its own intersections, the remeshed cut verifies.
-TEST(UVTransfer, ACutThatMeetsItselfIsCutAgainAvoidingItsOwnIntersections) {
+// sofa_man's remeshed cut met itself in 3 pairs of triangles after every remesh, made by the
+// second cut (its snaps where seams converge, its needle clean-up pushing a triangle through a
+// sheet a quarter voxel away); kept unremeshed it had 51 flipped faces and 95.04% of the faces
+// with density in [0.5, 2]; the whole cut made again avoiding its own intersections verified
+// with 2 broken faces. Now the second cut alone is made again so, on the last remesh: it
+// verifies, and the whole cut is kept.
+TEST(UVTransfer, ASecondCutThatMeetsItselfIsMadeAgainAvoidingItsOwnIntersections) {
   SIMREADY_REQUIRE_MODEL(path, "broken_uv/sofa_man.obj");
   const nlohmann::json r = convert_uv(path, "cut");
   EXPECT_TRUE(r["total"]["simulation_ready"].get<bool>());
   const auto& cut = r["parts"][0]["uv"]["cut"];
-  ASSERT_TRUE(cut.contains("avoiding_intersections")) << cut.dump();
-  const auto& again = cut["avoiding_intersections"];
-  EXPECT_GT(again["intersecting_pairs"].get<std::size_t>(), 0u);
-  EXPECT_TRUE(again["verified"].get<bool>()) << again.dump();
+  EXPECT_FALSE(cut.contains("avoiding_intersections")) << cut.dump();
+  EXPECT_TRUE(cut["second_pass"].value("avoiding_intersections", false)) << cut.dump();
+  EXPECT_GT(cut["second_pass"]["folding_snaps"].get<std::size_t>(), 0u);  // refused, counted
   EXPECT_TRUE(cut["remeshed"].get<bool>());
-  EXPECT_EQ(cut["intersecting_pairs"].get<std::size_t>(), 0u);
   EXPECT_EQ(cut["second_pass"]["intersecting_pairs"].get<std::size_t>(), 0u);
-  // Measured: 2 broken faces (3 unremeshed), 95.87% with density in [0.5, 2] (95.04%).
+  // Measured: 1 broken face, 96.53% with density in [0.5, 2], 62 flipped.
   const auto& t = transferred(r);
-  EXPECT_LE(t["broken_faces"].get<std::size_t>(), 3u);
-  EXPECT_GT(t["density_ratio"]["inside_percent"].get<double>(), 95.5);
+  EXPECT_LE(t["broken_faces"].get<std::size_t>(), 2u);
+  EXPECT_GT(t["density_ratio"]["inside_percent"].get<double>(), 96.0);
 }
 
 /// Model, bound on broken faces (%), bound on faces with density in [0.5, 2] (%), smallest angle,
@@ -1197,7 +1288,13 @@ INSTANTIATE_TEST_SUITE_P(Data, UVCutModel,
                                            CutBounds{"classic_uv/spot_quadrangulated.obj", 0.01, 99.9, 5.0, 0.5, 2.0, 0.0},
                                            CutBounds{"anatomical_uv/sofa_tongue.obj", 0.5, 99.9, 12.0, 0.5, 2.0, 0.0},
                                            CutBounds{"anatomical_uv/makehuman_body_only_EXTRACTED.obj", 0.1, 99.5, 0.4, 0.5, 1e9, 0.15},
-                                           CutBounds{"classic_uv/blub_control_mesh.obj", 0.3, 95.3, 2.0, 2.0, 1e9, 0.7}),
+                                           CutBounds{"classic_uv/blub_control_mesh.obj", 0.3, 95.3, 2.0, 2.0, 1e9, 0.7},
+                                           // sofa_head: max 90.8 texels (an ear whose surface stage 1
+                                           // turned back took UVs 2.3 units off) before a chart's
+                                           // closest host was preferred to a farther part of it
+                                           // facing the query; measured 4.0, 0.003% broken
+                                           // (1 face), density 99.26%, p99 0.40, angle 5.0.
+                                           CutBounds{"anatomical_uv/sofa_head.obj", 0.02, 99.2, 3.0, 0.5, 8.0, 0.2}),
                          [](const auto& info) { return ::simready::test::test_name_from_path(info.param.path); });
 
 TEST(UVTransfer, MakehumanWithHelpersComesOutDisjointWithItsSkinMapped) {
@@ -1219,31 +1316,40 @@ TEST(UVTransfer, MakehumanWithHelpersComesOutDisjointWithItsSkinMapped) {
     found_body = true;
     const auto& t = p["uv"]["fidelity"]["transferred"];
     EXPECT_GT(t["faces"].get<std::size_t>(), 40000u);
-    // Measured: 0.32% broken, 99.28% of the faces with density in [0.5, 2].
-    EXPECT_LT(t["broken_faces_percent"].get<double>(), 0.5);
-    EXPECT_GT(t["density_ratio"]["inside_percent"].get<double>(), 99.0);
+    // Measured: 0.049% broken (0.32% before the jumps inside a chart were cut), 99.56% of the
+    // faces with density in [0.5, 2].
+    EXPECT_LT(t["broken_faces_percent"].get<double>(), 0.15);
+    EXPECT_GT(t["density_ratio"]["inside_percent"].get<double>(), 99.3);
   }
   EXPECT_TRUE(found_body);
-  // Where a cut meets itself, it is first cut again avoiding its own intersections (folding
-  // snaps, needle collapses through a close sheet): the body (7 pairs at first) and the genital
-  // helper (23) then verify remeshed; the skirt (3) too, but island labelling leaves fewer broken
-  // faces there (713 against 838), so it takes that. The hair's cut still meets itself (thin
-  // cards, whose walls the snaps push through each other): it is cut again with the points there
-  // kept in place, which leaves fewer broken faces than island labelling would (measured: 2196
-  // against 3107). Every variant kept is compared with island labelling the same way.
-  std::size_t kept_in_place = 0, compared = 0, cut_again = 0;
+  // Where a cut meets itself, its second cut on the remesh is first made again avoiding its own
+  // intersections, then the whole cut (folding snaps, needle collapses through a close sheet):
+  // the hair (31 pairs at first) and the genital helper (57) verify cut again so. Every variant
+  // kept is compared with island labelling: the hair's leaves 5 broken faces against 1129.
+  std::size_t compared = 0, cut_again = 0;
   for (const auto& p : r["parts"]) {
     if (!p["uv"].contains("cut")) continue;
     const auto& cut = p["uv"]["cut"];
+    const auto& fidelity = p["uv"]["fidelity"];
+    const bool island = p["uv"].value("fallback", "") == "island";
+    const std::size_t broken = fidelity["transferred"]["broken_faces"].get<std::size_t>();
+    if (p["name"] == "body") {
+      EXPECT_FALSE(island);
+      EXPECT_TRUE(cut["remeshed"].get<bool>());
+      ASSERT_TRUE(cut.contains("onto_source"));
+      EXPECT_GT(cut["onto_source"]["points_moved"].get<std::size_t>(), 100u);
+      EXPECT_LT(broken, 40u);  // 25 measured
+    }
+    if (p["name"] == "helper-skirt") {  // a thin sheet: 124 broken faces (1.11%) before a chart's
+      EXPECT_FALSE(island);             // closest host was preferred to a farther part of it facing
+      EXPECT_LT(broken, 12u);           // the query (the back of the sheet); 0 measured
+    }
     const bool in_place_record = cut.contains("kept_in_place");
     const bool again_record = cut.contains("avoiding_intersections") && cut["avoiding_intersections"]["verified"].get<bool>();
     if (again_record) ++cut_again;
     if (!in_place_record && !again_record && !cut.contains("kept_unremeshed")) continue;
     const auto& k = in_place_record ? cut["kept_in_place"] : again_record ? cut["avoiding_intersections"] : cut["kept_unremeshed"];
-    const auto& fidelity = p["uv"]["fidelity"];
-    const std::size_t broken = fidelity["transferred"]["broken_faces"].get<std::size_t>();
     const std::size_t all_broken = broken + fidelity["created_surface"]["broken_faces"].get<std::size_t>();
-    const bool island = p["uv"].value("fallback", "") == "island";
     const std::size_t by_cut = k["broken_faces"].get<std::size_t>(), by_island = k["island_broken_faces"].get<std::size_t>();
     // The choice counts the faces the transfers flag (created surface only beyond two voxels);
     // the figures also count the faces turned away from the source as created. So the kept
@@ -1251,42 +1357,27 @@ TEST(UVTransfer, MakehumanWithHelpersComesOutDisjointWithItsSkinMapped) {
     const std::size_t kept = island ? by_island : by_cut;
     EXPECT_LE(broken, kept) << p["name"];
     // A kept cut's points off the source then move onto it, and a cut made again is refined
-    // first, which both only lower the errors (the body: 36 broken faces compared, 22 in the end).
+    // first, which both only lower the errors.
     const bool moved = !island && cut.contains("onto_source") && !cut["onto_source"].contains("dropped");
     if (!moved && !again_record) {
       EXPECT_LE(kept, all_broken) << p["name"];
     }
-    if (p["name"] == "body") {
-      EXPECT_TRUE(again_record);
-      EXPECT_FALSE(island);
-      EXPECT_TRUE(cut["remeshed"].get<bool>());
-      EXPECT_TRUE(moved);
-      EXPECT_GT(cut["onto_source"]["points_moved"].get<std::size_t>(), 100u);
-      EXPECT_LT(broken, 40u);  // 22 measured; 50 when its cut was kept unremeshed
-    }
     EXPECT_LE(kept, island ? by_cut : by_island) << p["name"];
-    if (in_place_record && !island) ++kept_in_place;
     ++compared;
     if (p["name"] == "helper-hair") {
-      EXPECT_TRUE(in_place_record);
-      EXPECT_FALSE(island);
-      EXPECT_LT(by_cut, by_island);
-    }
-    if (p["name"] == "helper-skirt") {
       EXPECT_TRUE(again_record);
-      EXPECT_TRUE(island);
-      EXPECT_FALSE(cut["remeshed"].get<bool>());
+      EXPECT_FALSE(island);
+      EXPECT_LT(10 * by_cut, by_island);
     }
   }
-  EXPECT_GE(cut_again, 3u);  // the body, the genital helper and the skirt
-  EXPECT_GE(compared, 4u);
-  EXPECT_GE(kept_in_place, 1u);  // the hair
-  // All parts: 3.80% broken (3551 faces; 3565 before the cut was made again avoiding its own
-  // intersections, 3.68% before the unremeshed cut was compared with island labelling, 4.98%
-  // with island labelling wherever the cut met itself), most of it on the hair
-  // and the skirt (thin sheets) and on the tights (a sub-voxel layer once the body is taken
-  // out). The acceptance's 0% is not met; this bounds the current state.
-  EXPECT_LT(transferred(r)["broken_faces_percent"].get<double>(), 4.0);
+  EXPECT_GE(cut_again, 2u);  // the hair and the genital helper
+  EXPECT_GE(compared, 2u);
+  // All parts: 0.035% broken (29 faces; 0.47%, 391 faces, before a chart's closest host was
+  // preferred to a farther part of it facing the query, most of them on the backs of the hair's
+  // cards, the tights and the skirt, thin sheets; 0.53% before the second cut was made again
+  // avoiding its intersections; 3.80% in an earlier session). The
+  // acceptance's 0% is not met; this bounds the current state.
+  EXPECT_LT(transferred(r)["broken_faces_percent"].get<double>(), 0.1);
 }
 
 TEST(UVTransfer, KinkCutsHalveTheBrokenFacesOfTheSpidersPrismLeg) {
@@ -1303,7 +1394,8 @@ TEST(UVTransfer, KinkCutsHalveTheBrokenFacesOfTheSpidersPrismLeg) {
     const auto& part = report["parts"][0];
     EXPECT_EQ(part["uv"]["cut"]["kink_cuts"].get<std::size_t>() > 0, kink > 0);
     // Without kinks the refinement's rounds come out over the budget even with the lowering
-    // halved: one is made on the broken faces only and kept (687 -> 410 broken faces measured).
+    // halved: they are made on the broken faces only and kept (687 -> 243 broken faces measured;
+    // 410 with one round, before such a round could take three times the triangles).
     if (kink == 0) {
       const auto& refined = part["uv"]["cut"]["refined_uv"];
       EXPECT_GE(refined.value("broken_only_rounds", 0), 1) << refined.dump();
@@ -1312,9 +1404,10 @@ TEST(UVTransfer, KinkCutsHalveTheBrokenFacesOfTheSpidersPrismLeg) {
     return ready_broken_percent(report, "kink " + std::to_string(kink));
   };
   const double without = broken(0), with = broken(1);
-  // Measured: 2.3% without, 0.53% with (8.6% and 3.8% before the refinement's round on the
-  // broken faces only; the tip, thinner than four voxels, and the root keep most).
-  EXPECT_GT(without, 1.5);
+  // Measured: 1.09% without, 0.53% with (2.3% without before the round on the broken faces only
+  // could take three times the triangles; 8.6% and 3.8% before that round; the tip, thinner
+  // than four voxels, and the root keep most).
+  EXPECT_GT(without, 0.8);
   EXPECT_LT(with, 0.6 * without);
 }
 
@@ -1334,10 +1427,11 @@ TEST(UVTransfer, BendCutsAlongTheSpidersPrismLegLeaveAFractionOfItsFacesBroken) 
     return ready_broken_percent(report, "bend " + std::to_string(bend));
   };
   const double without = broken(0), with = broken(4);
-  // Measured: 2.3% without, 0.40% with.
+  // Measured: 1.09% without, 0.40% with (2.3% without before the round on the broken faces
+  // only could take three times the triangles).
   EXPECT_EQ(slits[0], slits[1]) << "bends are counted apart from the source's slits";
-  EXPECT_GT(without, 1.5);
-  EXPECT_LT(with, 0.25 * without);
+  EXPECT_GT(without, 0.8);
+  EXPECT_LT(with, 0.5 * without);
 }
 
 TEST(UVTransfer, ToothWhoseEveryTriangleIsItsOwnChartIsCutAlongEveryEdgeOfItsSource) {

@@ -21,6 +21,7 @@ struct FaceResult {
   double density_ratio = std::numeric_limits<double>::quiet_NaN();
   bool flipped = false;
   bool over_fold = false;  ///< differs from a host that is itself folded
+  bool over_back = false;  ///< faces away from its host (the back of a sheet), its UVs mirrored as they must be
   std::size_t samples_without_source_uv = 0;
 };
 
@@ -94,6 +95,7 @@ nlohmann::json summary_json(const UVErrorSummary& s) {
                              {"inside_percent", s.density_inside_percent()}}},
           {"flipped_faces", s.flipped_faces},
           {"faces_over_source_folds", s.faces_over_source_folds},
+          {"faces_over_host_backs", s.faces_over_host_backs},
           {"worst_faces", [&] {
              nlohmann::json w = nlohmann::json::array();
              for (const auto& x : s.worst)
@@ -196,7 +198,11 @@ UVFidelity measure_uv_fidelity(const uv::SourceAtlas& atlas, const uv::UVSurface
         const bool sub_texel = std::abs(out_uv) * texels2 < o.density_min_texels2 &&
                                host_density * out_area * texels2 < o.density_min_texels2;
         r.density = sub_texel ? 2 : (ratio < 1 / o.density_limit || ratio > o.density_limit) ? 1 : 0;
-        const bool differs = (out_uv > 0) != (host_uv > 0);
+        // A face turned more than 90 degrees from its host (the back of a sheet stage 1 thickened,
+        // a surface turned back over a fold) maps onto it reversed, so its UVs are mirrored as
+        // the source's texture is seen from behind: flipped when they are not.
+        r.over_back = n.dot(atlas.normal(oriented_by)) < 0;
+        const bool differs = ((out_uv > 0) != (host_uv > 0)) != r.over_back;
         r.over_fold = differs && atlas.folded(oriented_by);
         r.flipped = differs && !r.over_fold;
       }
@@ -235,6 +241,7 @@ UVFidelity measure_uv_fidelity(const uv::SourceAtlas& atlas, const uv::UVSurface
       into.density_outside += r.density == 1;
       into.flipped_faces += r.flipped;
       into.faces_over_source_folds += r.over_fold;
+      into.faces_over_host_backs += r.over_back;
     }
   }
   summarize(out.transferred);
@@ -260,6 +267,7 @@ UVFidelity merge(const std::vector<UVFidelity>& parts) {
       into->density_sub_texel += from->density_sub_texel;
       into->flipped_faces += from->flipped_faces;
       into->faces_over_source_folds += from->faces_over_source_folds;
+      into->faces_over_host_backs += from->faces_over_host_backs;
       into->broken_faces += from->broken_faces;
       into->worst.insert(into->worst.end(), from->worst.begin(), from->worst.end());
     }

@@ -45,10 +45,14 @@ struct UVErrorSummary {
   std::size_t density_faces = 0;     ///< faces whose density ratio is defined (non-degenerate host and face)
   std::size_t density_outside = 0;   ///< of those, outside [1/limit, limit]
   std::size_t density_sub_texel = 0;  ///< faces under density_min_texels2, not judged (not in density_faces)
-  std::size_t flipped_faces = 0;     ///< UV orientation opposite to the host's (the host not a fold)
+  std::size_t flipped_faces = 0;     ///< UV orientation opposite to the host's as seen from the face (the host not a fold)
   /// Faces whose UV orientation differs from a host that is itself folded against its chart
   /// (SourceAtlas::folded): the source's own flips, not counted in flipped_faces.
   std::size_t faces_over_source_folds = 0;
+  /// Faces turned more than 90 degrees from their host (the back of a sheet, a surface turned
+  /// back over a fold): their UVs, mirrored against the host's as the geometry mirrors them, are
+  /// not flipped; a UV triangle there that keeps the host's orientation is.
+  std::size_t faces_over_host_backs = 0;
   /// Raw values kept for merging parts into a total: error per sample, worst error per face.
   std::vector<float> sample_errors, face_max_errors;
   /// The worst faces (at most 10, worst first): face index in the surface measured, its centroid

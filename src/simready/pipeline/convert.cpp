@@ -582,12 +582,15 @@ std::size_t add_trouble(Part& part) {
 /// The UV cut's remesh: \p cut remeshed with its seams hard at the part's sizing (half the
 /// iterations for a \p refinement of a remeshed cut), projected as stage 1 projects, cut again
 /// where the remesh added vertices, and verified into part.result; where a few triangles fold
-/// through each other, remeshed again finer around them (two rounds at most), as stage 1 does.
+/// through each other, remeshed again finer around them (two rounds at most), as stage 1 does,
+/// and then, when the second cut's own moves may be why, cut again on the last remesh avoiding
+/// them (TransferOptions::avoid_intersections; then *second_cut_careful is set).
 /// \return whether the result, in *out, is simulation ready.
 /// \throw std::invalid_argument when the remesher cannot take the surface
 bool remesh_cut(Part& part, const uv::SourceAtlas& atlas, const uv::UVSurface& cut, const uv::TransferOptions& to,
                 const uv::SliverOptions& so, const ConvertOptions& options, bool refinement, double* tetgen_seconds,
-                uv::UVSurface* out, uv::SliverStats* slivers) {
+                uv::UVSurface* out, uv::SliverStats* slivers, bool* second_cut_careful = nullptr) {
+  if (second_cut_careful) *second_cut_careful = false;
   for (int round = 0;; ++round) {
     RemeshOptions ro = remesh_setup(part, options, part.remesh_scale, part.contact_scale).options;
     ro.hard_edge_tolerance = 0.1 * part.voxel_size;
@@ -608,7 +611,20 @@ bool remesh_cut(Part& part, const uv::SourceAtlas& atlas, const uv::UVSurface& c
       part.failures.clear();
       if (verify_part(part, options.run_tetgen, tetgen_seconds)) return true;
     }
-    if (round == 2 || add_trouble(part) == 0) return false;
+    if (round < 2 && add_trouble(part) > 0) continue;
+    // Last resort before the whole cut is made again avoiding its intersections: the second cut
+    // alone made so, on this remesh (its snaps where seams converge fold the small triangles of
+    // the remesh through each other; sofa_man: 3 pairs left after every round).
+    if (to.avoid_intersections || out->folding_snaps + out->intersecting_pairs == 0) return false;
+    uv::TransferOptions careful = to;
+    careful.avoid_intersections = true;
+    *out = uv::cut_along_seams(atlas, remeshed.points, remeshed.triangles, careful);
+    const uv::SliverStats careful_stats = uv::remove_slivers(*out, so);
+    if (slivers) *slivers = careful_stats;
+    part.result = {out->points, out->triangles};
+    part.failures.clear();
+    if (second_cut_careful) *second_cut_careful = true;
+    return verify_part(part, options.run_tetgen, tetgen_seconds);
   }
 }
 
@@ -624,7 +640,8 @@ constexpr double kStraddleTexels = 64;
 /// no more faces over 64 texels unless it halves that share, and stays within twice the
 /// triangles. A round over that budget is tried once more with the lowering halved, then, still
 /// over it, with only the broken faces' lengths lowered so (the faces the budget is best spent
-/// on; that round is judged by 10% less area of broken faces). Faces off by more than 64 texels
+/// on; that round is judged by 10% less area of broken faces and may take up to three times the
+/// triangles). Faces off by more than 64 texels
 /// straddle a seam the cut missed, which smaller triangles do not mend: they are left alone.
 /// \pre part.result is s's surface, verified; part.sizing is not empty
 /// \return the fidelity of s as it is on return (measured on the way), none when not refined.
@@ -635,7 +652,11 @@ std::optional<metrics::UVFidelity> refine_uv_cut(Part& part, const uv::SourceAtl
   const double tolerance = options.uv_tolerance;
   if (!(tolerance > 0) || part.sizing.empty()) return std::nullopt;
   const double min_length = sizing_bounds(part, options).min_length;
-  const std::size_t budget = 2 * s.triangles.size();
+  // A round on the broken faces only may take half as many again: its triangles go only where
+  // the UVs are broken, a defect, where the others' go where they are merely off by more than
+  // the tolerance (the spider's legs Bein2Re, Bein3Re, Bein3Li: 13%, 9%, 8.5% broken faces left
+  // by broken-only rounds 3-17% over twice the triangles).
+  const std::size_t budget = 2 * s.triangles.size(), broken_only_budget = 3 * s.triangles.size();
   // Per face the length it wants (0: within the tolerance); *over: the faces over the tolerance,
   // *area: their area.
   auto wanted_lengths = [&](const uv::UVSurface& surface, const metrics::UVFidelity& f, std::size_t* over, double* area) {
@@ -714,8 +735,9 @@ std::optional<metrics::UVFidelity> refine_uv_cut(Part& part, const uv::SourceAtl
         }
         continue;
       }
-      if (next.triangles.size() > budget) {
-        dropped = fmt::format("{} triangles, over the budget of {}", next.triangles.size(), budget);
+      const std::size_t round_budget = fitted == 2 ? broken_only_budget : budget;
+      if (next.triangles.size() > round_budget) {
+        dropped = fmt::format("{} triangles, over the budget of {}", next.triangles.size(), round_budget);
       } else {
         if (!ready) {
           dropped = "not simulation ready (" + part.failures.front() + ")";
@@ -1218,7 +1240,8 @@ void transfer_part_uvs(Part& part, uv::TransferMode mode, const Mesh& tri, const
           // A second cut on the remeshed surface: the vertices the remesh added take their
           // own charts, and the few triangles that now straddle a seam are split again.
           uv::SliverStats slivers;
-          done = remesh_cut(part, atlas, cut, to, so, options, false, tetgen_seconds, &s, &slivers);
+          bool second_cut_careful = false;
+          done = remesh_cut(part, atlas, cut, to, so, options, false, tetgen_seconds, &s, &slivers, &second_cut_careful);
           if (!done && cut.folding_snaps + s.folding_snaps + cut.intersecting_pairs + s.intersecting_pairs > 0) {
             // The cut's own moves (snaps where seams converge, the needle clean-up next to a
             // close sheet) may have pushed triangles through each other: cut and remesh again
@@ -1231,7 +1254,8 @@ void transfer_part_uvs(Part& part, uv::TransferMode mode, const Mesh& tri, const
             nlohmann::json record = {{"first_failure", first_failure},
                                      {"folding_snaps", cut.folding_snaps + s.folding_snaps},
                                      {"intersecting_pairs", cut.intersecting_pairs + s.intersecting_pairs}};
-            if (remesh_cut(part, atlas, careful_cut, careful, so, options, false, tetgen_seconds, &careful_s, &careful_slivers)) {
+            if (remesh_cut(part, atlas, careful_cut, careful, so, options, false, tetgen_seconds, &careful_s, &careful_slivers,
+                           &second_cut_careful)) {
               done = true;
               to = careful;
               cut = std::move(careful_cut);
@@ -1258,6 +1282,8 @@ void transfer_part_uvs(Part& part, uv::TransferMode mode, const Mesh& tri, const
                                                 {"collapses", slivers.collapses},
                                                 {"seam_collapses", slivers.seam_collapses},
                                                 {"moves", slivers.moves}};
+          // The second cut made again on the last remesh refusing its folding snaps (remesh_cut).
+          if (done && second_cut_careful) j["cut"]["second_pass"]["avoiding_intersections"] = true;
           if (!done)
             unremeshed_why = "the surface remeshed along the seams was not simulation ready (" + part.failures.front() + ")";
           else if (!island_taken) {

@@ -490,33 +490,44 @@ Host SourceAtlas::locate(const Vec3& query, const Vec3& normal, Index chart) con
   const bool facing = !oriented || normal_[base.triangle].dot(normal) >= kFacing;
   if ((chart == kNone || chart_[base.triangle] == chart) && facing) return base;
 
-  // A chart of a few triangles (sofa_teeth: every triangle its own chart) is searched whole: the
-  // widening search below would gather the hundreds of other charts' triangles around it at each
-  // round. The same host, up to ties at equal distance (a point on an edge two of the chart's
-  // triangles share): the closest eligible host of the chart facing the same way within the
-  // search's widest radius, else the closest triangle of the chart.
-  constexpr std::size_t kSmallChart = 32;
-  if (chart != kNone && chart < chart_triangles_.size() && chart_triangles_[chart].size() <= kSmallChart) {
-    const double widest = base.distance + typical_edge_ * std::ldexp(0.5, 5);
+  // Among candidates of the chart, the closest one facing the same way within a little more
+  // (half a typical edge) than the closest of them, else the closest of them: the facing decides
+  // between the two sides of a thin sheet, never for a part of the chart farther off (sofa_head's
+  // ear, whose surface stage 1 turned back: its corners took the UVs of the chart's first
+  // triangle facing that way, 2.3 units off, 90 texels from where they are).
+  auto facing_else_closest = [&](const std::vector<Index>& candidates) {
+    const Host closest = closest_of(query, candidates, chart);
+    if (!oriented || !closest.found()) return closest;
+    if (normal_[closest.triangle].dot(normal) >= kFacing) return closest;
+    const double reach = closest.distance + 0.5 * typical_edge_;
     Host best;
     best.distance = std::numeric_limits<double>::infinity();
-    for (Index f : chart_triangles_[chart]) {
-      if (!host_[f] || (oriented && normal_[f].dot(normal) < kFacing)) continue;
+    for (Index f : candidates) {
+      if ((chart != kNone && chart_[f] != chart) || normal_[f].dot(normal) < kFacing) continue;
       const Triangle& t = triangles_[f];
       Vec3 bary;
       const Vec3 p = closest_point_on_triangle(query, points_[t[0]], points_[t[1]], points_[t[2]], &bary);
       const double d = (p - query).norm();
-      if (d < best.distance) best = {f, bary, p, d};
+      if (d <= reach && d < best.distance) best = {f, bary, p, d};
     }
-    if (best.found() && best.distance <= widest) return best;
-    Host h = closest_of(query, chart_triangles_[chart], chart);
+    return best.found() ? best : closest;
+  };
+
+  // A chart of a few triangles (sofa_teeth: every triangle its own chart) is searched whole: the
+  // widening search below would gather the hundreds of other charts' triangles around it at each
+  // round.
+  constexpr std::size_t kSmallChart = 32;
+  if (chart != kNone && chart < chart_triangles_.size() && chart_triangles_[chart].size() <= kSmallChart) {
+    std::vector<Index> hosts;
+    for (Index f : chart_triangles_[chart])
+      if (host_[f]) hosts.push_back(f);
+    Host h = facing_else_closest(hosts.empty() ? chart_triangles_[chart] : hosts);
     return h.found() ? h : base;
   }
 
-  // Search the neighbourhood, wider and wider, for a host of the chart that faces the same way
-  // (or, failing that, any host of the chart).
+  // Search the neighbourhood, wider and wider, for the hosts of the chart; the facing then
+  // decides among those near the closest of them.
   std::vector<Index> near, mapped;
-  Host any_facing;
   for (int round = 0; round < 6; ++round) {
     const double radius = base.distance + typical_edge_ * std::ldexp(0.5, round);
     near.clear();
@@ -524,14 +535,24 @@ Host SourceAtlas::locate(const Vec3& query, const Vec3& normal, Index chart) con
     mapped.clear();
     for (Index k : near) {
       const Index f = tree_triangle_[k];
-      if ((chart == kNone || chart_[f] == chart) && (!oriented || normal_[f].dot(normal) >= kFacing)) mapped.push_back(f);
+      if (chart == kNone || chart_[f] == chart) mapped.push_back(f);
     }
-    if (!mapped.empty()) return closest_of(query, mapped, chart);
-    if (chart == kNone) return base;  // nothing faces the same way nearby: the closest it is
+    if (mapped.empty()) continue;
+    const Host closest = closest_of(query, mapped, chart);
+    if (closest.distance + 0.5 * typical_edge_ > radius) {  // gather the facing candidates within reach
+      near.clear();
+      tree_->triangles_within(query, closest.distance + 0.5 * typical_edge_, near);
+      mapped.clear();
+      for (Index k : near) {
+        const Index f = tree_triangle_[k];
+        if (chart == kNone || chart_[f] == chart) mapped.push_back(f);
+      }
+    }
+    return facing_else_closest(mapped);
   }
   // A chart with no host nearby (its eligible triangles are far, or it has none): all of it.
   if (chart < chart_triangles_.size()) {
-    Host h = closest_of(query, chart_triangles_[chart], chart);
+    Host h = facing_else_closest(chart_triangles_[chart]);
     if (h.found()) return h;
   }
   return base;

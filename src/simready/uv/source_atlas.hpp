@@ -70,9 +70,11 @@ class SourceAtlas {
                       double tolerance);
 
   /// The closest host to \p query. With a non-zero \p normal (the target's normal at the query),
-  /// among hosts within a little more than the closest distance one facing the same way is
-  /// preferred, so the two sides of a thin sheet are told apart. With \p chart != kNone only
-  /// triangles of that chart are hosts (any of them when no host of the chart is eligible).
+  /// among hosts within a little more (half a typical edge) than the closest distance one facing
+  /// the same way is preferred, so the two sides of a thin sheet are told apart. With \p chart !=
+  /// kNone only triangles of that chart are hosts (any of them when no host of the chart is
+  /// eligible), and the distance is that of the chart's closest host: a part of the chart farther
+  /// off that happens to face the same way is never preferred to it.
   Host locate(const Vec3& query, const Vec3& normal = Vec3::Zero(), Index chart = kNone) const;
 
   /// Every host triangle whose distance to \p query is <= \p radius (atlas indices, unsorted).
