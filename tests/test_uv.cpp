@@ -156,6 +156,25 @@ Mesh one_part(const Mesh& model, const std::string& name) {
 }
 
 /// The figures' options for the synthetic sheets: a 1024^2 texture, sources matched within 1e-3.
+/// Appends to \p target a triangle at \p corners (chart 0, on the source's surface) whose UVs are
+/// 0.05 + scale (x, y) at its corners, mirrored in u about their centre when \p mirrored.
+void add_mapped_triangle(uv::UVSurface& target, const std::array<Vec3, 3>& corners, double scale, bool mirrored) {
+  const Index first = static_cast<Index>(target.points.size());
+  std::array<Vec2, 3> uv;
+  for (int k = 0; k < 3; ++k) {
+    target.points.push_back(corners[k]);
+    uv[k] = Vec2(0.05 + scale * corners[k].x(), 0.05 + scale * corners[k].y());
+  }
+  if (mirrored) {
+    const double centre = (uv[0].x() + uv[1].x() + uv[2].x()) / 3.0;
+    for (Vec2& x : uv) x.x() = 2 * centre - x.x();
+  }
+  target.triangles.push_back({first, first + 1, first + 2});
+  target.uvs.push_back(uv);
+  target.chart.push_back(0);
+  target.created.push_back(0);
+}
+
 metrics::UVFidelityOptions sheet_figures() {
   metrics::UVFidelityOptions fo;
   fo.texture_width = fo.texture_height = 1024;
@@ -826,24 +845,8 @@ TEST(UVFidelity, OrientationIsJudgedAgainstTheSheetWhoseUVsTheFaceCarries) {
   const std::array<Vec3, 3> corners = {Vec3(0.2, 0.2, 0.4e-3), Vec3(0.7, 0.3, 0.4e-3), Vec3(0.4, 0.8, 0.4e-3)};
   ASSERT_GT(atlas.locate(corners[0], Vec3(0, 0, 1)).point.z(), 0.25e-3);  // the upper sheet is the closer
   uv::UVSurface target;
-  auto add = [&](bool mirrored) {
-    const Index first = static_cast<Index>(target.points.size());
-    std::array<Vec2, 3> uv;
-    for (int k = 0; k < 3; ++k) {
-      target.points.push_back(corners[k]);
-      uv[k] = Vec2(0.05 + 0.4 * corners[k].x(), 0.05 + 0.4 * corners[k].y());  // the lower sheet's
-    }
-    if (mirrored) {
-      const double centre = (uv[0].x() + uv[1].x() + uv[2].x()) / 3.0;
-      for (Vec2& x : uv) x.x() = 2 * centre - x.x();
-    }
-    target.triangles.push_back({first, first + 1, first + 2});
-    target.uvs.push_back(uv);
-    target.chart.push_back(0);
-    target.created.push_back(0);
-  };
-  add(false);
-  add(true);
+  add_mapped_triangle(target, corners, 0.4, false);  // the lower sheet's UVs
+  add_mapped_triangle(target, corners, 0.4, true);
   const metrics::UVFidelityOptions fo = sheet_figures();
   const metrics::UVFidelity f = metrics::measure_uv_fidelity(atlas, target, fo);
   EXPECT_LT(f.faces[0].max_error, 0.01);
@@ -870,27 +873,11 @@ TEST(UVFidelity, AFaceOverTheBackOfItsHostCarriesItsUVsMirroredWithoutBeingFlipp
   const uv::SourceAtlas atlas(triangulate(m), {});
   ASSERT_GT(atlas.normal(0).z(), 0.9);
   uv::UVSurface target;
-  auto add = [&](bool down, bool mirrored_back) {
-    std::array<Vec3, 3> corners = {Vec3(0.2, 0.2, 0.4e-3), Vec3(0.7, 0.3, 0.4e-3), Vec3(0.4, 0.8, 0.4e-3)};
-    if (down) std::swap(corners[1], corners[2]);
-    const Index first = static_cast<Index>(target.points.size());
-    std::array<Vec2, 3> uv;
-    for (int k = 0; k < 3; ++k) {
-      target.points.push_back(corners[k]);
-      uv[k] = Vec2(0.05 + 0.9 * corners[k].x(), 0.05 + 0.9 * corners[k].y());
-    }
-    if (mirrored_back) {
-      const double centre = (uv[0].x() + uv[1].x() + uv[2].x()) / 3.0;
-      for (Vec2& x : uv) x.x() = 2 * centre - x.x();
-    }
-    target.triangles.push_back({first, first + 1, first + 2});
-    target.uvs.push_back(uv);
-    target.chart.push_back(0);
-    target.created.push_back(0);
-  };
-  add(false, false);
-  add(true, false);
-  add(true, true);
+  const std::array<Vec3, 3> up = {Vec3(0.2, 0.2, 0.4e-3), Vec3(0.7, 0.3, 0.4e-3), Vec3(0.4, 0.8, 0.4e-3)};
+  const std::array<Vec3, 3> down = {up[0], up[2], up[1]};
+  add_mapped_triangle(target, up, 0.9, false);
+  add_mapped_triangle(target, down, 0.9, false);
+  add_mapped_triangle(target, down, 0.9, true);
   const metrics::UVFidelity f = metrics::measure_uv_fidelity(atlas, target, sheet_figures());
   EXPECT_LT(f.faces[0].max_error, 0.01);
   EXPECT_LT(f.faces[1].max_error, 0.01);
