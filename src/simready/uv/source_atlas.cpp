@@ -495,22 +495,14 @@ Host SourceAtlas::locate(const Vec3& query, const Vec3& normal, Index chart) con
   // between the two sides of a thin sheet, never for a part of the chart farther off (sofa_head's
   // ear, whose surface stage 1 turned back: its corners took the UVs of the chart's first
   // triangle facing that way, 2.3 units off, 90 texels from where they are).
-  auto facing_else_closest = [&](const std::vector<Index>& candidates) {
-    const Host closest = closest_of(query, candidates, chart);
-    if (!oriented || !closest.found()) return closest;
-    if (normal_[closest.triangle].dot(normal) >= kFacing) return closest;
-    const double reach = closest.distance + 0.5 * typical_edge_;
-    Host best;
-    best.distance = std::numeric_limits<double>::infinity();
-    for (Index f : candidates) {
-      if ((chart != kNone && chart_[f] != chart) || normal_[f].dot(normal) < kFacing) continue;
-      const Triangle& t = triangles_[f];
-      Vec3 bary;
-      const Vec3 p = closest_point_on_triangle(query, points_[t[0]], points_[t[1]], points_[t[2]], &bary);
-      const double d = (p - query).norm();
-      if (d <= reach && d < best.distance) best = {f, bary, p, d};
-    }
-    return best.found() ? best : closest;
+  // \p closest: the closest of the candidates (closest_of).
+  auto facing_else_closest = [&](const std::vector<Index>& candidates, const Host& closest) {
+    if (!oriented || !closest.found() || normal_[closest.triangle].dot(normal) >= kFacing) return closest;
+    std::vector<Index> facing_candidates;
+    for (Index f : candidates)
+      if (normal_[f].dot(normal) >= kFacing) facing_candidates.push_back(f);
+    const Host best = closest_of(query, facing_candidates, chart);
+    return best.found() && best.distance <= closest.distance + 0.5 * typical_edge_ ? best : closest;
   };
 
   // A chart of a few triangles (sofa_teeth: every triangle its own chart) is searched whole: the
@@ -521,15 +513,15 @@ Host SourceAtlas::locate(const Vec3& query, const Vec3& normal, Index chart) con
     std::vector<Index> hosts;
     for (Index f : chart_triangles_[chart])
       if (host_[f]) hosts.push_back(f);
-    Host h = facing_else_closest(hosts.empty() ? chart_triangles_[chart] : hosts);
+    const std::vector<Index>& candidates = hosts.empty() ? chart_triangles_[chart] : hosts;
+    const Host h = facing_else_closest(candidates, closest_of(query, candidates, chart));
     return h.found() ? h : base;
   }
 
   // Search the neighbourhood, wider and wider, for the hosts of the chart; the facing then
   // decides among those near the closest of them.
   std::vector<Index> near, mapped;
-  for (int round = 0; round < 6; ++round) {
-    const double radius = base.distance + typical_edge_ * std::ldexp(0.5, round);
+  auto gather = [&](double radius) {  // the hosts of the chart within radius, into mapped
     near.clear();
     tree_->triangles_within(query, radius, near);
     mapped.clear();
@@ -537,22 +529,19 @@ Host SourceAtlas::locate(const Vec3& query, const Vec3& normal, Index chart) con
       const Index f = tree_triangle_[k];
       if (chart == kNone || chart_[f] == chart) mapped.push_back(f);
     }
+  };
+  for (int round = 0; round < 6; ++round) {
+    const double radius = base.distance + typical_edge_ * std::ldexp(0.5, round);
+    gather(radius);
     if (mapped.empty()) continue;
     const Host closest = closest_of(query, mapped, chart);
-    if (closest.distance + 0.5 * typical_edge_ > radius) {  // gather the facing candidates within reach
-      near.clear();
-      tree_->triangles_within(query, closest.distance + 0.5 * typical_edge_, near);
-      mapped.clear();
-      for (Index k : near) {
-        const Index f = tree_triangle_[k];
-        if (chart == kNone || chart_[f] == chart) mapped.push_back(f);
-      }
-    }
-    return facing_else_closest(mapped);
+    // The facing candidates within reach of the closest (the closest stays the same).
+    if (closest.distance + 0.5 * typical_edge_ > radius) gather(closest.distance + 0.5 * typical_edge_);
+    return facing_else_closest(mapped, closest);
   }
   // A chart with no host nearby (its eligible triangles are far, or it has none): all of it.
   if (chart < chart_triangles_.size()) {
-    Host h = facing_else_closest(chart_triangles_[chart]);
+    const Host h = facing_else_closest(chart_triangles_[chart], closest_of(query, chart_triangles_[chart], chart));
     if (h.found()) return h;
   }
   return base;
