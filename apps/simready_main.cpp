@@ -490,6 +490,10 @@ int main(int argc, char** argv) {
   convert->add_option("--uv-bend", o.uv_bend_texels, "Cut: along the creases of the source where its UVs bend inside "
                       "one chart (turning by a degree or more, longer than two target edge lengths) so that a rounding "
                       "one voxel in radius would miss them by this many texels, as along seams (default 0: never)")->check(CLI::NonNegativeNumber);
+  convert->add_option("--uv-source-kink", o.uv_source_kink_texels, "Cut: along the source's edges inside one chart "
+                      "where its UVs kink or fold back (the surface turning by under 20 degrees, in chains spanning two "
+                      "target edge lengths) so that a triangle across them would miss them by this many texels, as "
+                      "along seams (default 16; 0: never)")->check(CLI::NonNegativeNumber);
   convert->add_option("--uv-seam-chord", o.uv_seam_chord_voxels, "Cut: split an edge between two points of a seam "
                       "whose middle lies this many voxels farther from one of its charts than from the source (a seam "
                       "that bends away; default 0: never)")->check(CLI::NonNegativeNumber);

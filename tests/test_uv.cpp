@@ -138,6 +138,27 @@ Mesh roof_with_one_chart() {
   return triangulate(roof);
 }
 
+/// A flat sheet z = 0 over x in [-1, 1], y in [0, 1], 20 x 10 quads in one island whose texture
+/// is mirrored about x = 0 without a seam: u = 0.25 + |x| / 4, v = y / 2, so the map folds over
+/// along the midline.
+Mesh sheet_with_a_mirrored_texture() {
+  Mesh sheet;
+  sheet.part_names = {"sheet"};
+  const int nx = 20, ny = 10;
+  for (int j = 0; j <= ny; ++j)
+    for (int i = 0; i <= nx; ++i) {
+      const double x = -1.0 + 2.0 * i / nx, y = double(j) / ny;
+      sheet.points.emplace_back(x, y, 0.0);
+      sheet.uvs.emplace_back(0.25 + std::abs(x) / 4, y / 2);
+    }
+  for (Index j = 0; j < ny; ++j)
+    for (Index i = 0; i < nx; ++i) {
+      const Index q[4] = {j * (nx + 1) + i, j * (nx + 1) + i + 1, (j + 1) * (nx + 1) + i + 1, (j + 1) * (nx + 1) + i};
+      sheet.add_face(q, q, 4, 0, kNone);
+    }
+  return triangulate(sheet);
+}
+
 /// The faces of part \p name of \p model as a model of its own (points and UVs shared, materials kept).
 Mesh one_part(const Mesh& model, const std::string& name) {
   Mesh part = model;
@@ -252,6 +273,57 @@ TEST(SourceAtlas, BendCutsSplitABandWrappedAroundACubeAtItsCreases) {
   const uv::SourceAtlas uncut(cube, {}, bends);
   EXPECT_EQ(uncut.bend_edges(), 0u);
   EXPECT_EQ(uncut.num_charts(), 4u);
+}
+
+TEST(SourceAtlas, AFoldOfTheMapIsCutSoThatNoTriangleReachesOverBothSides) {
+  // A target triangle over the midline of the mirrored sheet has corners whose u grows away
+  // from it on both sides: its linear UVs miss the midline's by up to 0.025 (26 texels of 1024).
+  // The map's rate away from the midline is 256 texels per unit into either half, a kink of 512:
+  // a triangle of edge 0.2 straddling it misses by 512 * 0.2 / 4 = 26 texels.
+  const Mesh sheet = sheet_with_a_mirrored_texture();
+  const uv::SourceAtlas plain(sheet, {});
+  EXPECT_EQ(plain.kink_edges(), 0u);
+  EXPECT_EQ(plain.num_charts(), 1u);
+  uv::BendCuts bends;
+  bends.kink_texels = 25;
+  bends.edge_length = 0.2;
+  bends.min_length = 0.4;
+  const uv::SourceAtlas cut(sheet, {}, bends);
+  EXPECT_EQ(cut.kink_edges(), 10u);  // the midline's edges, no other
+  EXPECT_EQ(cut.bend_edges(), 0u);
+  EXPECT_EQ(cut.slit_edges(), 0u);
+  EXPECT_EQ(cut.num_islands(), 1u);
+  EXPECT_EQ(cut.num_charts(), 2u);  // the two halves
+  bends.kink_texels = 27;  // over the kink
+  EXPECT_EQ(uv::SourceAtlas(sheet, {}, bends).kink_edges(), 0u);
+  bends.kink_texels = 25;
+  bends.min_length = 1.5;  // longer than the midline
+  EXPECT_EQ(uv::SourceAtlas(sheet, {}, bends).kink_edges(), 0u);
+
+  const auto [points, triangles] = flat_target(plain, -0.9, 9);  // no vertex on x = 0
+  const metrics::UVFidelityOptions fo = sheet_figures();
+  uv::TransferOptions o;
+  o.created_distance = 2;
+  o.min_edge_length = 1e-3;
+  const metrics::UVFidelity before = metrics::measure_uv_fidelity(plain, uv::cut_along_seams(plain, points, triangles, o), fo);
+  EXPECT_GE(before.transferred.broken_faces, 8u);
+  EXPECT_GT(before.transferred.max, 12.0);
+
+  const uv::UVSurface s = uv::cut_along_seams(cut, points, triangles, o);
+  const metrics::UVFidelity after = metrics::measure_uv_fidelity(cut, s, fo);
+  EXPECT_EQ(after.transferred.broken_faces, 0u);
+  EXPECT_LT(after.transferred.max, 0.5);
+  EXPECT_EQ(after.transferred.flipped_faces, 0u);
+  for (std::size_t t = 0; t < s.triangles.size(); ++t) {
+    double lo = 1, hi = -1;
+    for (int k = 0; k < 3; ++k) {
+      const Vec3& p = s.points[s.triangles[t][k]];
+      lo = std::min(lo, p.x()), hi = std::max(hi, p.x());
+      // The fold is no seam: both sides give the midline the same UV.
+      if (std::abs(p.x()) < 1e-9) EXPECT_NEAR(s.uvs[t][k].x(), 0.25, 1e-9);
+    }
+    EXPECT_FALSE(lo < -1e-3 && hi > 1e-3) << "a triangle from x = " << lo << " to " << hi;
+  }
 }
 
 TEST(SourceAtlas, LocateInAChartOfOneTriangleFindsThatTriangle) {
@@ -888,6 +960,34 @@ TEST(UVFidelity, AFaceOverTheBackOfItsHostCarriesItsUVsMirroredWithoutBeingFlipp
   EXPECT_EQ(f.transferred.faces_over_host_backs, 2u);
 }
 
+TEST(UVFidelity, AFlipFinerThanATexelIsCountedApart) {
+  // One sheet over the unit square (UV = 0.05 + 0.9 (x, y), 922 texels per unit at 1024^2) and
+  // two target faces over it with their UVs mirrored: one 0.5 wide (a flip anyone sees), one
+  // under a thousandth (0.2 texel^2 of UV area, where it should have as little: it shows a
+  // texel whichever way it turns).
+  Mesh m;
+  m.part_names = {"sheet"};
+  for (int j = 0; j < 2; ++j)
+    for (int i = 0; i < 2; ++i) {
+      m.points.emplace_back(i, j, 0.0);
+      m.uvs.emplace_back(0.05 + 0.9 * i, 0.05 + 0.9 * j);
+    }
+  const Index q[4] = {0, 1, 3, 2};
+  m.add_face(q, q, 4, 0, kNone);
+  const uv::SourceAtlas atlas(triangulate(m), {});
+  ASSERT_GT(atlas.normal(0).z(), 0.9);
+  uv::UVSurface target;
+  add_mapped_triangle(target, {Vec3(0.2, 0.2, 0), Vec3(0.7, 0.3, 0), Vec3(0.4, 0.8, 0)}, 0.9, true);
+  add_mapped_triangle(target, {Vec3(0.2, 0.2, 0), Vec3(0.2007, 0.2003, 0), Vec3(0.2004, 0.2008, 0)}, 0.9, true);
+  const metrics::UVFidelity f = metrics::measure_uv_fidelity(atlas, target, sheet_figures());
+  EXPECT_TRUE(f.faces[0].flipped);
+  EXPECT_FALSE(f.faces[1].flipped);
+  EXPECT_LT(f.faces[1].max_error, 1.0);  // its corners a fraction of a texel off, as its samples tell
+  EXPECT_EQ(f.transferred.flipped_faces, 1u);
+  EXPECT_EQ(f.transferred.flipped_sub_texel_faces, 1u);
+  EXPECT_EQ(f.transferred.density_sub_texel, 1u);
+}
+
 TEST(UVFidelity, DensityIsJudgedAgainstTheHostsUnderTheFaceAndNotBelowTheTexel) {
   // One chart over the unit square in z = 0 as three strips along x; the middle strip
   // (x in [0.49, 0.51]) is compressed 20 times in u, as a sliver of a real atlas can be.
@@ -1197,10 +1297,12 @@ TEST(UVTransfer, BisectionStopsWhereSmallerTrianglesDoNotHelp) {
   EXPECT_LT(part["quality"]["triangles"].get<double>(), 1.25 * before);
   // Before it, the refinement keeps both rounds, judged by the broken faces' area and share,
   // not their number (276 -> 308 broken faces in round 1 dropped it by number): measured 0.81%
-  // broken in the end, 1.24% when it was dropped.
+  // broken in the end, 1.24% when it was dropped. The map's kinks and folds (its midline's
+  // mirrored texture) are cut before (29 edges of the source): 0.77% -> 0.37% broken.
   const auto& refined = part["uv"]["cut"]["refined_uv"];
   EXPECT_EQ(refined["rounds_kept"].get<int>(), 2) << refined.dump();
-  EXPECT_LT(transferred(cut)["broken_faces_percent"].get<double>(), 1.0);
+  EXPECT_GT(part["uv"]["source_kink_edges"].get<std::size_t>(), 10u);
+  EXPECT_LT(transferred(cut)["broken_faces_percent"].get<double>(), 0.5);
   EXPECT_TRUE(cut["total"]["simulation_ready"].get<bool>());
 }
 
@@ -1220,7 +1322,8 @@ TEST(UVTransfer, ASecondCutThatMeetsItselfIsMadeAgainAvoidingItsOwnIntersections
   EXPECT_GT(cut["second_pass"]["folding_snaps"].get<std::size_t>(), 0u);  // refused, counted
   EXPECT_TRUE(cut["remeshed"].get<bool>());
   EXPECT_EQ(cut["second_pass"]["intersecting_pairs"].get<std::size_t>(), 0u);
-  // Measured: 1 broken face, 96.53% with density in [0.5, 2], 62 flipped.
+  // Measured: 1 broken face, 96.53% with density in [0.5, 2], 15 flipped (62 before the 47 under
+  // a texel were counted apart).
   const auto& t = transferred(r);
   EXPECT_LE(t["broken_faces"].get<std::size_t>(), 2u);
   EXPECT_GT(t["density_ratio"]["inside_percent"].get<double>(), 96.0);
@@ -1377,6 +1480,7 @@ TEST(UVTransfer, KinkCutsHalveTheBrokenFacesOfTheSpidersPrismLeg) {
   auto broken = [&](double kink) {
     pipeline::ConvertOptions o;
     o.uv_kink_texels = kink;
+    o.uv_source_kink_texels = 0;  // the kinks of the source's map cut before (0.68% broken without these)
     const nlohmann::json report = convert_report(leg, o);
     const auto& part = report["parts"][0];
     EXPECT_EQ(part["uv"]["cut"]["kink_cuts"].get<std::size_t>() > 0, kink > 0);
@@ -1407,6 +1511,7 @@ TEST(UVTransfer, BendCutsAlongTheSpidersPrismLegLeaveAFractionOfItsFacesBroken) 
   auto broken = [&](double bend) {
     pipeline::ConvertOptions o;
     o.uv_bend_texels = bend;
+    o.uv_source_kink_texels = 0;  // measured with them: 0.68% broken without bends, 0% with
     const nlohmann::json report = convert_report(leg, o);
     const auto& uv = report["parts"][0]["uv"];
     EXPECT_EQ(uv["source_bend_edges"].get<std::size_t>() > 0, bend > 0);

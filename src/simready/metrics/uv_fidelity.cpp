@@ -22,6 +22,7 @@ struct FaceResult {
   bool flipped = false;
   bool over_fold = false;  ///< differs from a host that is itself folded
   bool over_back = false;  ///< faces away from its host (the back of a sheet), its UVs mirrored as they must be
+  bool flipped_sub_texel = false;  ///< flipped, but finer than the texture shows (not in flipped)
   std::size_t samples_without_source_uv = 0;
 };
 
@@ -94,6 +95,7 @@ nlohmann::json summary_json(const UVErrorSummary& s) {
                              {"sub_texel_faces", s.density_sub_texel},
                              {"inside_percent", s.density_inside_percent()}}},
           {"flipped_faces", s.flipped_faces},
+          {"flipped_sub_texel_faces", s.flipped_sub_texel_faces},
           {"faces_over_source_folds", s.faces_over_source_folds},
           {"faces_over_host_backs", s.faces_over_host_backs},
           {"worst_faces", [&] {
@@ -204,7 +206,10 @@ UVFidelity measure_uv_fidelity(const uv::SourceAtlas& atlas, const uv::UVSurface
         r.over_back = n.dot(atlas.normal(oriented_by)) < 0;
         const bool differs = ((out_uv > 0) != (host_uv > 0)) != r.over_back;
         r.over_fold = differs && atlas.folded(oriented_by);
-        r.flipped = differs && !r.over_fold;
+        // A UV triangle under a texel, where it should be one too, shows a texel or two whichever
+        // way it turns (its corners' errors are judged by the samples): counted apart.
+        r.flipped = differs && !r.over_fold && !sub_texel;
+        r.flipped_sub_texel = differs && !r.over_fold && sub_texel;
       }
     }
   });
@@ -240,6 +245,7 @@ UVFidelity measure_uv_fidelity(const uv::SourceAtlas& atlas, const uv::UVSurface
       into.density_sub_texel += r.density == 2;
       into.density_outside += r.density == 1;
       into.flipped_faces += r.flipped;
+      into.flipped_sub_texel_faces += r.flipped_sub_texel;
       into.faces_over_source_folds += r.over_fold;
       into.faces_over_host_backs += r.over_back;
     }
@@ -266,6 +272,7 @@ UVFidelity merge(const std::vector<UVFidelity>& parts) {
       into->density_outside += from->density_outside;
       into->density_sub_texel += from->density_sub_texel;
       into->flipped_faces += from->flipped_faces;
+      into->flipped_sub_texel_faces += from->flipped_sub_texel_faces;
       into->faces_over_source_folds += from->faces_over_source_folds;
       into->faces_over_host_backs += from->faces_over_host_backs;
       into->broken_faces += from->broken_faces;

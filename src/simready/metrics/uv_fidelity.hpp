@@ -46,6 +46,9 @@ struct UVErrorSummary {
   std::size_t density_outside = 0;   ///< of those, outside [1/limit, limit]
   std::size_t density_sub_texel = 0;  ///< faces under density_min_texels2, not judged (not in density_faces)
   std::size_t flipped_faces = 0;     ///< UV orientation opposite to the host's as seen from the face (the host not a fold)
+  /// Flipped faces whose UV area and expected UV area are both under density_min_texels2 (as
+  /// density_sub_texel): a texel or two whichever way they turn, not counted in flipped_faces.
+  std::size_t flipped_sub_texel_faces = 0;
   /// Faces whose UV orientation differs from a host that is itself folded against its chart
   /// (SourceAtlas::folded): the source's own flips, not counted in flipped_faces.
   std::size_t faces_over_source_folds = 0;

@@ -1053,6 +1053,8 @@ void transfer_part_uvs(Part& part, uv::TransferMode mode, const Mesh& tri, const
     bends.min_length = 2 * remesh["target_edge_length"].get<double>();
   bends.texture_width = texels[0];
   bends.texture_height = texels[1];
+  bends.edge_length = bends.min_length / 2;
+  bends.kink_texels = options.uv_source_kink_texels;
   uv::SourceAtlas atlas(tri, part.source_parts, mode == uv::TransferMode::cut ? bends : uv::BendCuts{});
   nlohmann::json& j = part.report["uv"];
   j = {{"mode", uv::to_string(mode)},
@@ -1061,6 +1063,7 @@ void transfer_part_uvs(Part& part, uv::TransferMode mode, const Mesh& tri, const
        {"source_seam_edges", atlas.seam_edges()},
        {"source_slit_edges", atlas.slit_edges()},
        {"source_bend_edges", atlas.bend_edges()},
+       {"source_kink_edges", atlas.kink_edges()},
        {"slit_extension_edges", atlas.extension_edges()},
        {"unseparated_slit_edges", atlas.unseparated_slit_edges()},
        {"source_junctions", atlas.num_junctions()}};

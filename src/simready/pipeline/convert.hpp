@@ -71,6 +71,11 @@ struct ConvertOptions {
   /// map bends so that a rounding one voxel in radius would miss it by this many texels
   /// (uv::BendCuts) is cut like a seam (0: never).
   double uv_bend_texels = 0.0;
+  /// cut: an edge of the source inside one chart where the map kinks or folds back (on a surface
+  /// turning by under 20 degrees, in a chain of such edges spanning two target edge lengths) so
+  /// much that an output triangle straddling it would miss the map by this many texels
+  /// (uv::BendCuts::kink_texels) is cut like a seam (0: never).
+  double uv_source_kink_texels = 16.0;
   /// cut: an edge between two points of one seam whose middle lies farther than this (voxels)
   /// from one of the seam's charts than from the source is split (0: never, the default).
   double uv_seam_chord_voxels = 0.0;

@@ -10,6 +10,7 @@
 #include <iterator>
 #include <limits>
 #include <map>
+#include <unordered_map>
 #include <numeric>
 #include <queue>
 #include <stdexcept>
@@ -246,6 +247,72 @@ SourceAtlas::SourceAtlas(const Mesh& tri, const std::vector<Index>& parts, const
     }
     return rate * bends.voxel * std::acos(std::clamp(cosine, -1.0, 1.0)) / 2;
   };
+  // The kink of the map across the edge between f and g: the sum of its rates (texels per unit)
+  // away from the edge into each face, zero where it goes on straight (also around a crease of
+  // a texture wrapped round it), largest where it folds back. An output triangle of the given
+  // edge length straddling the edge misses the map by up to kink * length / 4 in its middle.
+  auto normal_of = [&](Index t) -> Vec3 {
+    const Vec3 n = (points_[triangles_[t][1]] - points_[triangles_[t][0]]).cross(points_[triangles_[t][2]] - points_[triangles_[t][0]]);
+    return n.squaredNorm() > 0 ? Vec3(n.normalized()) : Vec3::Zero();
+  };
+  auto kink_texels = [&](Index f, Index g, Index lo, Index hi) {
+    const Vec3 edge = points_[hi] - points_[lo];
+    const double length = edge.norm();
+    if (!(length > 0)) return 0.0;
+    Vec2 kink = Vec2::Zero();
+    for (Index t : {f, g}) {
+      Index other = kNone;
+      for (Index p : triangles_[t])
+        if (p != lo && p != hi) other = p;
+      if (other == kNone) return 0.0;
+      const Vec3 r = points_[other] - points_[lo];
+      const double along = r.dot(edge) / length, height = (r - along / length * edge).norm();
+      if (!(height > 0)) return 0.0;
+      const Vec2 d = uv_of(t, other) - (uv_of(t, lo) + along / length * (uv_of(t, hi) - uv_of(t, lo)));
+      kink += Vec2(d.x() * bends.texture_width, d.y() * bends.texture_height) / height;
+    }
+    return kink.norm() * bends.edge_length / 4;
+  };
+  // Kink cuts: the edges inside one chart over the kink tolerance where the surface turns by
+  // under 20 degrees, kept where the chain of such edges they belong to spans min_length (its
+  // bounding box's diagonal). Around a sharper crease the output rounds the surface, so that a
+  // band of it projects onto the crease and a cut there has no line to follow (blub's creases:
+  // the cut meets itself); bends are cut there instead. A shorter chain (a few triangles of the
+  // source, as on spot) is crossed by the output's triangles whichever way it is cut, and cutting
+  // it only makes slivers.
+  const double max_kink_turn = std::cos(20 * M_PI / 180);
+  std::vector<std::pair<Index, Index>> kink_cuts;
+  if (bends.kink_texels > 0) {
+    std::vector<std::pair<Index, Index>> candidates;
+    for (std::size_t i = 0; i < edges.size();) {
+      std::size_t j = i + 1;
+      while (j < edges.size() && edges[j].lo == edges[i].lo && edges[j].hi == edges[i].hi) ++j;
+      const Index lo = edges[i].lo, hi = edges[i].hi, f = edges[i].face, g = j - i == 2 ? edges[i + 1].face : kNone;
+      if (g != kNone && chart_[f] != kNone && chart_[f] == chart_[g] && uv_of(f, lo) == uv_of(g, lo) &&
+          uv_of(f, hi) == uv_of(g, hi) && normal_of(f).dot(normal_of(g)) >= max_kink_turn &&
+          kink_texels(f, g, lo, hi) >= bends.kink_texels)
+        candidates.emplace_back(lo, hi);
+      i = j;
+    }
+    std::unordered_map<Index, Index> parent;
+    auto find = [&](Index v) {
+      auto it = parent.emplace(v, v).first;
+      while (it->second != v) {
+        v = it->second;
+        it = parent.find(v);
+      }
+      return v;
+    };
+    for (const auto& [lo, hi] : candidates) parent[find(lo)] = find(hi);
+    std::unordered_map<Index, Eigen::AlignedBox3d> extent;
+    for (const auto& [lo, hi] : candidates) {
+      Eigen::AlignedBox3d& box = extent[find(lo)];
+      box.extend(points_[lo]);
+      box.extend(points_[hi]);
+    }
+    for (const auto& [lo, hi] : candidates)
+      if (extent[find(lo)].diagonal().norm() >= bends.min_length) kink_cuts.emplace_back(lo, hi);
+  }
   // Every edge: a barrier (boundary, non-manifold, between charts or UV regions, a seam between
   // charts), a slit (or a bend cut as one), or an interior edge of a chart that paths may follow.
   const std::size_t np = points_.size();
@@ -265,9 +332,11 @@ SourceAtlas::SourceAtlas(const Mesh& tri, const std::vector<Index>& parts, const
                         (uv_of(f, lo) != uv_of(g, lo) || uv_of(f, hi) != uv_of(g, hi));
       if (chart_[f] != kNone && chart_[f] == chart_[g]) {
         barrier = false;
-        const bool bend = !seam && bends.min_texels > 0 && bend_texels(f, g, lo, hi) >= bends.min_texels;
+        const bool kink = !seam && std::binary_search(kink_cuts.begin(), kink_cuts.end(), std::make_pair(lo, hi));
+        const bool bend = !seam && !kink && bends.min_texels > 0 && bend_texels(f, g, lo, hi) >= bends.min_texels;
+        kink_edges_ += kink;
         bend_edges_ += bend;
-        if (seam || bend) {
+        if (seam || kink || bend) {
           slit_edges_ += seam;
           slits.emplace_back(lo, hi);
         } else {

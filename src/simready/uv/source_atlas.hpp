@@ -46,6 +46,13 @@ struct BendCuts {
   double min_length = 0;
   double voxel = 0;
   double texture_width = 1024, texture_height = 1024;
+  /// Also cut where a chart's map kinks (its rate across an edge changes; a fold, where the UV
+  /// triangles on both sides lie on one side of the edge's UV image, is the extreme case) so that
+  /// an output triangle of edge_length straddling the edge would miss the map by kink_texels or
+  /// more in its middle (kink * edge_length / 4), where the surface turns by under 20 degrees
+  /// and the chain of such edges spans min_length. 0: no kink cuts.
+  double kink_texels = 0;
+  double edge_length = 0;  ///< the output's edge length, for kink_texels
 };
 
 class SourceAtlas {
@@ -126,6 +133,9 @@ class SourceAtlas {
   /// Edges inside charts cut because the map bends there (BendCuts), counted apart from the slits
   /// they are cut as.
   std::size_t bend_edges() const { return bend_edges_; }
+  /// Edges inside charts cut because the map kinks there (BendCuts::kink_texels), counted apart
+  /// from the slits they are cut as.
+  std::size_t kink_edges() const { return kink_edges_; }
   /// Edges added to extend slits to their chart's border (see the constructor), and slit edges
   /// whose two sides still lie in one sheet.
   std::size_t extension_edges() const { return extension_edges_; }
@@ -148,7 +158,7 @@ class SourceAtlas {
   std::vector<char> host_;
   std::size_t num_hosts_ = 0;
   std::size_t seam_edges_ = 0, slit_edges_ = 0, extension_edges_ = 0, unseparated_slit_edges_ = 0, islands_ = 0;
-  std::size_t bend_edges_ = 0;
+  std::size_t bend_edges_ = 0, kink_edges_ = 0;
   std::unique_ptr<TriangleBVH> tree_;  ///< over the hosts
   std::vector<Index> tree_triangle_;   ///< tree triangle -> atlas triangle
   double typical_edge_ = 0;
