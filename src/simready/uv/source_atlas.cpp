@@ -221,65 +221,55 @@ SourceAtlas::SourceAtlas(const Mesh& tri, const std::vector<Index>& parts, const
       if (triangles_[f][k] == p) return uvs_[f][k];
     return uvs_[f][0];
   };
-  // The UV error a rounding of the crease between f and g (one voxel in radius) makes: the
-  // texels the map changes across the edge per unit length, times the arc's half length.
-  const double min_turn = std::cos(bends.min_degrees * M_PI / 180);
-  auto bend_texels = [&](Index f, Index g, Index lo, Index hi) {
-    const Vec3 nf = (points_[triangles_[f][1]] - points_[triangles_[f][0]]).cross(points_[triangles_[f][2]] - points_[triangles_[f][0]]);
-    const Vec3 ng = (points_[triangles_[g][1]] - points_[triangles_[g][0]]).cross(points_[triangles_[g][2]] - points_[triangles_[g][0]]);
-    if (!(nf.squaredNorm() > 0 && ng.squaredNorm() > 0) || (points_[hi] - points_[lo]).norm() < bends.min_length) return 0.0;
-    const double cosine = nf.normalized().dot(ng.normalized());
-    if (cosine > min_turn) return 0.0;
-    const Vec3 edge = (points_[hi] - points_[lo]).normalized();
-    double rate = 0;
-    for (Index t : {f, g}) {
-      Index other = kNone;
-      for (Index p : triangles_[t])
-        if (p != lo && p != hi) other = p;
-      if (other == kNone) continue;
-      const Vec3 r = points_[other] - points_[lo];
-      const double along = r.dot(edge), height = (r - along * edge).norm();
-      if (!(height > 0)) continue;
-      const double s = along / (points_[hi] - points_[lo]).norm();
-      const Vec2 foot = uv_of(t, lo) + s * (uv_of(t, hi) - uv_of(t, lo));
-      const Vec2 d = uv_of(t, other) - foot;
-      rate = std::max(rate, std::hypot(d.x() * bends.texture_width, d.y() * bends.texture_height) / height);
-    }
-    return rate * bends.voxel * std::acos(std::clamp(cosine, -1.0, 1.0)) / 2;
-  };
-  // The kink of the map across the edge between f and g: the sum of its rates (texels per unit)
-  // away from the edge into each face, zero where it goes on straight (also around a crease of
-  // a texture wrapped round it), largest where it folds back. An output triangle of the given
-  // edge length straddling the edge misses the map by up to kink * length / 4 in its middle.
   auto normal_of = [&](Index t) -> Vec3 {
     const Vec3 n = (points_[triangles_[t][1]] - points_[triangles_[t][0]]).cross(points_[triangles_[t][2]] - points_[triangles_[t][0]]);
     return n.squaredNorm() > 0 ? Vec3(n.normalized()) : Vec3::Zero();
   };
-  auto kink_texels = [&](Index f, Index g, Index lo, Index hi) {
+  // The map's rate (texels per unit) moving from the edge lo-hi straight into triangle t; false
+  // when t is degenerate there.
+  auto rate_away = [&](Index t, Index lo, Index hi, Vec2* rate) {
     const Vec3 edge = points_[hi] - points_[lo];
     const double length = edge.norm();
-    if (!(length > 0)) return 0.0;
-    Vec2 kink = Vec2::Zero();
-    for (Index t : {f, g}) {
-      Index other = kNone;
-      for (Index p : triangles_[t])
-        if (p != lo && p != hi) other = p;
-      if (other == kNone) return 0.0;
-      const Vec3 r = points_[other] - points_[lo];
-      const double along = r.dot(edge) / length, height = (r - along / length * edge).norm();
-      if (!(height > 0)) return 0.0;
-      const Vec2 d = uv_of(t, other) - (uv_of(t, lo) + along / length * (uv_of(t, hi) - uv_of(t, lo)));
-      kink += Vec2(d.x() * bends.texture_width, d.y() * bends.texture_height) / height;
-    }
-    return kink.norm() * bends.edge_length / 4;
+    Index other = kNone;
+    for (Index p : triangles_[t])
+      if (p != lo && p != hi) other = p;
+    if (!(length > 0) || other == kNone) return false;
+    const Vec3 r = points_[other] - points_[lo];
+    const double s = r.dot(edge) / (length * length), height = (r - s * edge).norm();
+    if (!(height > 0)) return false;
+    const Vec2 d = uv_of(t, other) - (uv_of(t, lo) + s * (uv_of(t, hi) - uv_of(t, lo)));
+    *rate = Vec2(d.x() * bends.texture_width, d.y() * bends.texture_height) / height;
+    return true;
+  };
+  // The UV error a rounding of the crease between f and g (one voxel in radius) makes: the
+  // texels the map changes across the edge per unit length, times the arc's half length.
+  const double min_turn = std::cos(bends.min_degrees * M_PI / 180);
+  auto bend_texels = [&](Index f, Index g, Index lo, Index hi) {
+    const Vec3 nf = normal_of(f), ng = normal_of(g);
+    if (nf == Vec3::Zero() || ng == Vec3::Zero() || (points_[hi] - points_[lo]).norm() < bends.min_length) return 0.0;
+    const double cosine = nf.dot(ng);
+    if (cosine > min_turn) return 0.0;
+    double rate = 0;
+    Vec2 r;
+    for (Index t : {f, g})
+      if (rate_away(t, lo, hi, &r)) rate = std::max(rate, r.norm());
+    return rate * bends.voxel * std::acos(std::clamp(cosine, -1.0, 1.0)) / 2;
+  };
+  // The kink of the map across the edge between f and g: the sum of its rates away from the edge
+  // into each face, zero where it goes on straight (also around a crease of a texture wrapped
+  // round it), largest where it folds back. An output triangle of the given edge length
+  // straddling the edge misses the map by up to kink * length / 4 in its middle.
+  auto kink_texels = [&](Index f, Index g, Index lo, Index hi) {
+    Vec2 rf, rg;
+    return rate_away(f, lo, hi, &rf) && rate_away(g, lo, hi, &rg) ? (rf + rg).norm() * bends.edge_length / 4 : 0.0;
   };
   // Kink cuts: the edges inside one chart over the kink tolerance where the surface turns by
   // under 20 degrees, kept where the chain of such edges they belong to spans min_length (its
   // bounding box's diagonal). Around a sharper crease the output rounds the surface, so that a
-  // band of it projects onto the crease and a cut there has no line to follow (blub's creases:
-  // the cut meets itself); bends are cut there instead. A shorter chain (a few triangles of the
-  // source, as on spot) is crossed by the output's triangles whichever way it is cut, and cutting
-  // it only makes slivers.
+  // band of it projects onto the crease and a cut there has no line to follow; bends are cut
+  // there instead (blub: its 26 edges over 16 texels lie on creases, and cut, its first cut meets
+  // itself). A shorter chain (a few triangles of the source, as on spot) is crossed by the
+  // output's triangles whichever way it is cut, and cutting it only makes slivers.
   const double max_kink_turn = std::cos(20 * M_PI / 180);
   std::vector<std::pair<Index, Index>> kink_cuts;
   if (bends.kink_texels > 0) {
