@@ -176,6 +176,21 @@ Mesh one_part(const Mesh& model, const std::string& name) {
   return part;
 }
 
+/// One sheet over the unit square in z = 0, facing up, its UVs 0.05 + 0.9 (x, y) (922 texels per
+/// unit at 1024^2), as two triangles.
+Mesh unit_sheet() {
+  Mesh m;
+  m.part_names = {"sheet"};
+  for (int j = 0; j < 2; ++j)
+    for (int i = 0; i < 2; ++i) {
+      m.points.emplace_back(i, j, 0.0);
+      m.uvs.emplace_back(0.05 + 0.9 * i, 0.05 + 0.9 * j);
+    }
+  const Index q[4] = {0, 1, 3, 2};
+  m.add_face(q, q, 4, 0, kNone);
+  return triangulate(m);
+}
+
 /// The figures' options for the synthetic sheets: a 1024^2 texture, sources matched within 1e-3.
 /// Appends to \p target a triangle at \p corners (chart 0, on the source's surface) whose UVs are
 /// 0.05 + scale (x, y) at its corners, mirrored in u about their centre when \p mirrored.
@@ -933,16 +948,7 @@ TEST(UVFidelity, AFaceOverTheBackOfItsHostCarriesItsUVsMirroredWithoutBeingFlipp
   // that stage 1 thickens into a shell) with the host's UVs, which its reversed corners carry
   // mirrored, as the texture is seen from behind: not flipped; and one facing down whose UVs are
   // mirrored back to keep the host's orientation: flipped.
-  Mesh m;
-  m.part_names = {"sheet"};
-  for (int j = 0; j < 2; ++j)
-    for (int i = 0; i < 2; ++i) {
-      m.points.emplace_back(i, j, 0.0);
-      m.uvs.emplace_back(0.05 + 0.9 * i, 0.05 + 0.9 * j);
-    }
-  const Index q[4] = {0, 1, 3, 2};
-  m.add_face(q, q, 4, 0, kNone);
-  const uv::SourceAtlas atlas(triangulate(m), {});
+  const uv::SourceAtlas atlas(unit_sheet(), {});
   ASSERT_GT(atlas.normal(0).z(), 0.9);
   uv::UVSurface target;
   const std::array<Vec3, 3> up = {Vec3(0.2, 0.2, 0.4e-3), Vec3(0.7, 0.3, 0.4e-3), Vec3(0.4, 0.8, 0.4e-3)};
@@ -965,16 +971,7 @@ TEST(UVFidelity, AFlipFinerThanATexelIsCountedApart) {
   // two target faces over it with their UVs mirrored: one 0.5 wide (a flip anyone sees), one
   // under a thousandth (0.2 texel^2 of UV area, where it should have as little: it shows a
   // texel whichever way it turns).
-  Mesh m;
-  m.part_names = {"sheet"};
-  for (int j = 0; j < 2; ++j)
-    for (int i = 0; i < 2; ++i) {
-      m.points.emplace_back(i, j, 0.0);
-      m.uvs.emplace_back(0.05 + 0.9 * i, 0.05 + 0.9 * j);
-    }
-  const Index q[4] = {0, 1, 3, 2};
-  m.add_face(q, q, 4, 0, kNone);
-  const uv::SourceAtlas atlas(triangulate(m), {});
+  const uv::SourceAtlas atlas(unit_sheet(), {});
   ASSERT_GT(atlas.normal(0).z(), 0.9);
   uv::UVSurface target;
   add_mapped_triangle(target, {Vec3(0.2, 0.2, 0), Vec3(0.7, 0.3, 0), Vec3(0.4, 0.8, 0)}, 0.9, true);

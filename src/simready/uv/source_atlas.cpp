@@ -10,10 +10,10 @@
 #include <iterator>
 #include <limits>
 #include <map>
-#include <unordered_map>
 #include <numeric>
 #include <queue>
 #include <stdexcept>
+#include <unordered_map>
 
 namespace simready::uv {
 namespace {
@@ -304,7 +304,7 @@ SourceAtlas::SourceAtlas(const Mesh& tri, const std::vector<Index>& parts, const
       if (extent[find(lo)].diagonal().norm() >= bends.min_length) kink_cuts.emplace_back(lo, hi);
   }
   // Every edge: a barrier (boundary, non-manifold, between charts or UV regions, a seam between
-  // charts), a slit (or a bend cut as one), or an interior edge of a chart that paths may follow.
+  // charts), a slit (or a bend or kink cut as one), or an interior edge of a chart that paths may follow.
   const std::size_t np = points_.size();
   std::vector<char> on_barrier(np, 0);
   std::vector<std::vector<std::pair<Index, double>>> interior(np);
