@@ -335,7 +335,9 @@ TEST(SourceAtlas, AFoldOfTheMapIsCutSoThatNoTriangleReachesOverBothSides) {
       const Vec3& p = s.points[s.triangles[t][k]];
       lo = std::min(lo, p.x()), hi = std::max(hi, p.x());
       // The fold is no seam: both sides give the midline the same UV.
-      if (std::abs(p.x()) < 1e-9) EXPECT_NEAR(s.uvs[t][k].x(), 0.25, 1e-9);
+      if (std::abs(p.x()) < 1e-9) {
+        EXPECT_NEAR(s.uvs[t][k].x(), 0.25, 1e-9);
+      }
     }
     EXPECT_FALSE(lo < -1e-3 && hi > 1e-3) << "a triangle from x = " << lo << " to " << hi;
   }
@@ -910,6 +912,84 @@ TEST(SourceAtlas, SurfaceOverAClosedGapOrFarFromTheSourceIsCreated) {
   for (std::size_t t = 0; t < step.triangles.size(); ++t) EXPECT_EQ(step.created[t], uv::kCreatedFar) << "triangle " << t;
 }
 
+TEST(SourceAtlas, ATriangleAlongASeamTakesTheChartItsInsideLiesOn) {
+  // The unit square as two charts, x < 0.5 mapped to u in [0.05, 0.3] and x > 0.5 to u in
+  // [0.7, 0.95], so the seam x = 0.5 parts them by 400 texels at 1024^2. Around the seam points
+  // A (0.5, 0.4) and B (0.5, 0.6) four target triangles: L on the left (chart 0), R and R2 on the
+  // right (chart 1), and X = (A, C, B) with C = (0.55, 0.5) just across the seam, given chart 0
+  // as a cut that misplaced it would: its inside shows the left chart's border over the right.
+  Mesh m;
+  m.part_names = {"sheet"};
+  for (int j = 0; j < 2; ++j)
+    for (int i = 0; i < 3; ++i) m.points.emplace_back(0.5 * i, j, 0.0);
+  auto u_of = [](double x, int side) { return side == 0 ? 0.05 + 0.5 * x : 0.45 + 0.5 * x; };
+  for (int side = 0; side < 2; ++side) {
+    const Index first_uv = static_cast<Index>(m.uvs.size());
+    for (int j = 0; j < 2; ++j)
+      for (int i = side; i < side + 2; ++i) m.uvs.emplace_back(u_of(0.5 * i, side), 0.05 + 0.9 * j);
+    const Index q[4] = {Index(side), Index(side + 1), Index(side + 4), Index(side + 3)};
+    const Index t[4] = {first_uv, first_uv + 1, first_uv + 3, first_uv + 2};
+    m.add_face(q, t, 4, 0, kNone);
+  }
+  const uv::SourceAtlas atlas(triangulate(m), {});
+  ASSERT_EQ(atlas.num_charts(), 2u);
+  const Index left = atlas.chart(atlas.locate(Vec3(0.25, 0.5, 0)).triangle);
+  const Index right = atlas.chart(atlas.locate(Vec3(0.75, 0.5, 0)).triangle);
+  ASSERT_NE(left, right);
+  uv::UVSurface s;
+  s.points = {Vec3(0.5, 0.4, 0), Vec3(0.5, 0.6, 0), Vec3(0.55, 0.5, 0), Vec3(0.45, 0.5, 0), Vec3(0.6, 0.45, 0),
+              Vec3(0.6, 0.55, 0)};
+  const Index A = 0, B = 1, C = 2, D = 3, E = 4, F = 5;
+  s.triangles = {{D, A, B}, {A, C, B}, {A, E, C}, {C, F, B}};
+  s.chart = {left, left, right, right};
+  s.created.assign(4, 0);
+  for (std::size_t t = 0; t < 4; ++t) {
+    std::array<Vec2, 3> uv;
+    for (int k = 0; k < 3; ++k) uv[k] = atlas.uv_at(atlas.locate(s.points[s.triangles[t][k]], Vec3::UnitZ(), s.chart[t]));
+    s.uvs.push_back(uv);
+  }
+  s.seam_edges = {{A, C}, {C, B}};
+  const metrics::UVFidelityOptions fo = sheet_figures();
+  auto worst = [&](Index t, const std::array<Vec2, 3>& uv) {
+    double w = 0;
+    const Triangle& tri = s.triangles[t];
+    const std::array<Vec3, 4> weights = {Vec3(1, 1, 1) / 3.0, Vec3(2, 1, 1) / 4.0, Vec3(1, 2, 1) / 4.0, Vec3(1, 1, 2) / 4.0};
+    for (const Vec3& b : weights) {
+      const Vec3 x = b[0] * s.points[tri[0]] + b[1] * s.points[tri[1]] + b[2] * s.points[tri[2]];
+      w = std::max(w, metrics::sample_error(atlas, x, Vec3::UnitZ(), b[0] * uv[0] + b[1] * uv[1] + b[2] * uv[2], fo));
+    }
+    return w;
+  };
+  ASSERT_GT(worst(1, s.uvs[1]), 20.0);
+  const uv::UVSurface before = s;
+  std::vector<Index> asked;
+  const std::size_t changed = uv::relabel_seam_triangles(
+      atlas, s,
+      [&](Index t) {
+        asked.push_back(t);
+        return worst(t, s.uvs[t]) > fo.broken_texels;
+      },
+      worst);
+  EXPECT_EQ(asked.size(), 4u);  // every triangle with UVs is offered
+  EXPECT_EQ(changed, 1u);
+  EXPECT_EQ(s.chart[1], right);
+  EXPECT_LT(worst(1, s.uvs[1]), 0.5);
+  for (Index t : {Index(0), Index(2), Index(3)}) {
+    EXPECT_EQ(s.chart[t], before.chart[t]);
+    for (int k = 0; k < 3; ++k) EXPECT_EQ(s.uvs[t][k], before.uvs[t][k]);
+  }
+  EXPECT_EQ(s.points, before.points);
+  EXPECT_EQ(s.triangles, before.triangles);
+  // The seam now runs between L and X; X and the right triangles share their corners' UVs.
+  std::set<std::pair<Index, Index>> seams;
+  for (const auto& [a, b] : s.seam_edges) seams.insert(std::minmax(a, b));
+  EXPECT_EQ(seams, (std::set<std::pair<Index, Index>>{{A, B}}));
+  // A triangle whose error no chart halves stays as it is.
+  uv::UVSurface again = s;
+  EXPECT_EQ(uv::relabel_seam_triangles(atlas, again, [](Index) { return true; }, worst), 0u);
+  EXPECT_EQ(again.chart, s.chart);
+}
+
 TEST(UVFidelity, OrientationIsJudgedAgainstTheSheetWhoseUVsTheFaceCarries) {
   // Two overlapping unit squares facing +z, 0.5e-3 apart, each its own chart: the lower one's UVs
   // keep its orientation, the upper one's are mirrored. A face just under the upper sheet (its
@@ -1319,10 +1399,13 @@ TEST(UVTransfer, ASecondCutThatMeetsItselfIsMadeAgainAvoidingItsOwnIntersections
   EXPECT_GT(cut["second_pass"]["folding_snaps"].get<std::size_t>(), 0u);  // refused, counted
   EXPECT_TRUE(cut["remeshed"].get<bool>());
   EXPECT_EQ(cut["second_pass"]["intersecting_pairs"].get<std::size_t>(), 0u);
-  // Measured: 1 broken face, 96.53% with density in [0.5, 2], 15 flipped (62 before the 47 under
-  // a texel were counted apart).
+  // Measured: no broken face, the worst 2.2 texels (the one broken face, 440 texels off, was a
+  // sliver along a mirror seam with its inside across it: it now takes the other side's chart),
+  // 96.53% with density in [0.5, 2], 15 flipped (62 before the 47 under a texel were counted apart).
   const auto& t = transferred(r);
-  EXPECT_LE(t["broken_faces"].get<std::size_t>(), 2u);
+  EXPECT_GE(cut["relabelled_seam_triangles"].get<std::size_t>(), 1u);
+  EXPECT_EQ(t["broken_faces"].get<std::size_t>(), 0u);
+  EXPECT_LT(t["texels"]["max"].get<double>(), 4.0);
   EXPECT_GT(t["density_ratio"]["inside_percent"].get<double>(), 96.0);
 }
 

@@ -1358,6 +1358,33 @@ void transfer_part_uvs(Part& part, uv::TransferMode mode, const Mesh& tri, const
       break;
     }
   }
+  if (mode == uv::TransferMode::cut && !j.contains("fallback")) {
+    // Broken faces along a seam that belong on its other side (relabel_seam_triangles), judged
+    // at the points of a barycentric grid of fifths over the face (its corners, on seams, left
+    // out): the figures' random samples reach near the corners too.
+    if (!measured) measured = metrics::measure_uv_fidelity(atlas, s, fo);
+    const auto& faces = measured->faces;
+    const std::size_t relabelled = uv::relabel_seam_triangles(
+        atlas, s, [&](Index t) { return t < faces.size() && faces[t].max_error > fo.broken_texels; },
+        [&](Index t, const std::array<Vec2, 3>& uvs) {
+          const Triangle& tri = s.triangles[t];
+          const Vec3 &a = s.points[tri[0]], &b = s.points[tri[1]], &c = s.points[tri[2]];
+          const Vec3 n = (b - a).cross(c - a).normalized();
+          double worst = 0;
+          constexpr int kParts = 5;
+          for (int i = 0; i <= kParts; ++i)
+            for (int k = 0; i + k <= kParts; ++k) {
+              const double x = double(i) / kParts, y = double(k) / kParts, z = 1 - x - y;
+              if (x == 1 || y == 1 || z >= 1 - 1e-12) continue;
+              const Vec2 uv = x * uvs[0] + y * uvs[1] + z * uvs[2];
+              const double e = metrics::sample_error(atlas, x * a + y * b + z * c, n, uv, fo);
+              if (std::isfinite(e)) worst = std::max(worst, e);
+            }
+          return worst;
+        });
+    j["cut"]["relabelled_seam_triangles"] = relabelled;
+    if (relabelled > 0) measured.reset();
+  }
   j["same_host_triangles"] = s.same_host_triangles;
   j["seconds"] = seconds_since(t0);
   const auto t1 = Clock::now();

@@ -147,6 +147,13 @@ void corner_uvs_from_charts(const SourceAtlas& atlas, UVSurface& s, const Transf
   s.same_host_triangles = static_cast<std::size_t>(std::count(same_host.begin(), same_host.end(), 1));
 }
 
+/// The UV triangle t gives its corner at point v.
+const Vec2& corner_uv(const UVSurface& s, Index t, Index v) {
+  for (int k = 0; k < 3; ++k)
+    if (s.triangles[t][k] == v) return s.uvs[t][k];
+  return s.uvs[t][0];
+}
+
 /// Sorted small set of chart labels (a vertex on a seam belongs to every chart that meets there).
 using Labels = std::vector<Index>;
 
@@ -468,6 +475,104 @@ UVSurface transfer_island(const SourceAtlas& atlas, const std::vector<Vec3>& poi
   corner_uvs_from_charts(atlas, s, options);
   flag_created(atlas, s, options.created_distance, false);
   return s;
+}
+
+std::size_t relabel_seam_triangles(const SourceAtlas& atlas, UVSurface& s, const std::function<bool(Index)>& misfit,
+                                   const std::function<double(Index, const std::array<Vec2, 3>&)>& error) {
+  const std::size_t nt = s.triangles.size();
+  std::vector<Index> candidates;
+  for (Index t = 0; t < nt; ++t)
+    if (s.has_uv(t) && misfit(t)) candidates.push_back(t);
+  if (candidates.empty()) return 0;
+  // The charts at every point (of the triangles around it).
+  std::vector<Labels> charts_at(s.points.size());
+  for (Index t = 0; t < nt; ++t)
+    if (s.chart[t] != kNone)
+      for (Index v : s.triangles[t]) {
+        Labels& l = charts_at[v];
+        if (!std::binary_search(l.begin(), l.end(), s.chart[t]))
+          l.insert(std::upper_bound(l.begin(), l.end(), s.chart[t]), s.chart[t]);
+      }
+  const std::vector<Vec3> normals = vertex_normals(s.points, s.triangles);
+  std::vector<Index> new_chart(candidates.size(), kNone);
+  std::vector<std::array<Vec2, 3>> new_uvs(candidates.size());
+  parallel_for(candidates.size(), [&](std::size_t i) {
+    const Index t = candidates[i];
+    const Triangle& tri = s.triangles[t];
+    double best = error(t, s.uvs[t]);
+    if (!(best > 0)) return;
+    const double now = best;
+    // The charts of an edge of the triangle (the seam may run along one edge while the third
+    // corner lies just across it).
+    Labels shared = common(charts_at[tri[0]], charts_at[tri[1]]);
+    for (const Labels& more : {common(charts_at[tri[1]], charts_at[tri[2]]), common(charts_at[tri[2]], charts_at[tri[0]])})
+      for (const Index c : more)
+        if (!std::binary_search(shared.begin(), shared.end(), c))
+          shared.insert(std::upper_bound(shared.begin(), shared.end(), c), c);
+    const Vec3 g = centroid(s.points, tri), n = face_normal(s.points, tri);
+    for (const Index c : shared) {
+      if (c == s.chart[t]) continue;
+      // Each corner projected inside the chart, or (a corner off the chart lands on its border)
+      // the affine map of the chart's host at the centroid extended to every corner.
+      std::array<Vec2, 3> projected, extended;
+      for (int k = 0; k < 3; ++k) projected[k] = atlas.uv_at(atlas.locate(s.points[tri[k]], normals[tri[k]], c));
+      const Host h = atlas.locate(g, n, c);
+      if (!h.found() || atlas.chart(h.triangle) != c) continue;
+      for (int k = 0; k < 3; ++k) extended[k] = atlas.uv_extended(h.triangle, s.points[tri[k]]);
+      // UVs that would turn against the chart's host (unless the host is a fold of the source's
+      // map, or the triangle faces away from it) are no candidates: a flip is a defect of its own.
+      const double host_turn = atlas.uv_area2(h.triangle);
+      const bool facing = n.dot(atlas.normal(h.triangle)) >= 0;
+      for (const auto& uvs : {projected, extended}) {
+        const double turn = signed_area2(uvs[0], uvs[1], uvs[2]);
+        const bool against = turn != 0 && host_turn != 0 && ((turn > 0) != (host_turn > 0)) == facing;
+        if (against && !atlas.folded(h.triangle)) continue;
+        const double e = error(t, uvs);
+        if (e < best && e <= 0.5 * now) best = e, new_chart[i] = c, new_uvs[i] = uvs;
+      }
+    }
+  });
+  std::size_t changed = 0;
+  for (std::size_t i = 0; i < candidates.size(); ++i) {
+    if (new_chart[i] == kNone) continue;
+    const Index t = candidates[i];
+    s.chart[t] = new_chart[i];
+    s.uvs[t] = new_uvs[i];
+    // Its edges are listed, so that those across which its UVs differ from a neighbour's of the
+    // same chart stay seams below.
+    for (int k = 0; k < 3; ++k) {
+      const Index a = s.triangles[t][k], b = s.triangles[t][(k + 1) % 3];
+      s.seam_edges.emplace_back(std::min(a, b), std::max(a, b));
+    }
+    ++changed;
+  }
+  if (changed > 0) {
+    // Seam edges again: between triangles of different charts, and the listed ones inside one
+    // chart whose two triangles still give a shared corner different UVs (the jumps).
+    std::vector<std::pair<std::pair<Index, Index>, Index>> half;
+    half.reserve(3 * nt);
+    for (Index t = 0; t < nt; ++t)
+      for (int k = 0; k < 3; ++k) {
+        const Index a = s.triangles[t][k], b = s.triangles[t][(k + 1) % 3];
+        half.push_back({{std::min(a, b), std::max(a, b)}, t});
+      }
+    std::sort(half.begin(), half.end());
+    std::vector<std::pair<Index, Index>> listed;
+    for (const auto& [a, b] : s.seam_edges) listed.emplace_back(std::min(a, b), std::max(a, b));
+    std::sort(listed.begin(), listed.end());
+    std::vector<std::pair<Index, Index>> seams;
+    for (std::size_t i = 0; i + 1 < half.size(); ++i) {
+      if (half[i].first != half[i + 1].first) continue;
+      const Index f = half[i].second, h = half[i + 1].second;
+      bool seam = s.chart[f] != s.chart[h];
+      if (!seam && std::binary_search(listed.begin(), listed.end(), half[i].first))
+        for (const Index v : {half[i].first.first, half[i].first.second})
+          seam = seam || (corner_uv(s, f, v) - corner_uv(s, h, v)).norm() > 1e-9;
+      if (seam) seams.push_back(half[i].first);
+    }
+    s.seam_edges = std::move(seams);
+  }
+  return changed;
 }
 
 UVSurface cut_along_seams(const SourceAtlas& atlas, const std::vector<Vec3>& points_in,
@@ -1040,17 +1145,13 @@ UVSurface cut_along_seams(const SourceAtlas& atlas, const std::vector<Vec3>& poi
   if (jump > 0) {
     // The jumps are seams too: edges inside one chart whose two triangles give a shared corner
     // different UVs (each side's own, by the corner rule), so the remesh keeps them.
-    auto uv_of = [&](Index t, Index v) {
-      for (int k = 0; k < 3; ++k)
-        if (s.triangles[t][k] == v) return s.uvs[t][k];
-      return s.uvs[t][0];
-    };
     for (std::size_t i = 0; i + 1 < half.size(); ++i) {
       if (half[i].first != half[i + 1].first || (i + 2 < half.size() && half[i + 2].first == half[i].first)) continue;
       const Index f = half[i].second, g = half[i + 1].second;
       if (s.chart[f] == kNone || s.chart[f] != s.chart[g]) continue;
       const auto [a, b] = half[i].first;
-      if ((uv_of(f, a) - uv_of(g, a)).norm() > 0.5 * jump || (uv_of(f, b) - uv_of(g, b)).norm() > 0.5 * jump)
+      if ((corner_uv(s, f, a) - corner_uv(s, g, a)).norm() > 0.5 * jump ||
+          (corner_uv(s, f, b) - corner_uv(s, g, b)).norm() > 0.5 * jump)
         s.seam_edges.push_back(half[i].first);
     }
   }

@@ -149,6 +149,20 @@ UVSurface transfer_island(const SourceAtlas& atlas, const std::vector<Vec3>& poi
 UVSurface cut_along_seams(const SourceAtlas& atlas, const std::vector<Vec3>& points,
                           const std::vector<Triangle>& triangles, const TransferOptions& options);
 
+/// cut, last touch: a triangle whose corners lie on seams (all three, or the two of one edge:
+/// each such point is also a corner of triangles of other charts) may belong to a chart they
+/// share: a sliver along a seam whose inside lies across it shows its own chart's texture there
+/// (sofa_man: one face 440 texels off). For every triangle \p misfit selects, every other such
+/// chart is tried, with the corners projected inside it and with the affine map of its host at
+/// the centroid extended to them; UVs that turn against that host (unless it is a fold of the
+/// source's map, or the triangle faces away from it) are refused, and the UVs \p error judges
+/// best (the triangle's worst error with them, in any unit) are kept when they halve its error.
+/// Positions and the other triangles stay as they are; seam_edges are updated.
+/// \p error is called concurrently.
+/// \return the number of triangles that changed chart.
+std::size_t relabel_seam_triangles(const SourceAtlas& atlas, UVSurface& s, const std::function<bool(Index)>& misfit,
+                                   const std::function<double(Index, const std::array<Vec2, 3>&)>& error);
+
 /// UVSurface::created values.
 constexpr char kCreatedFar = 1, kCreatedTurned = 2, kCreatedContact = 3;
 
