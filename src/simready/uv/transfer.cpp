@@ -154,6 +154,21 @@ const Vec2& corner_uv(const UVSurface& s, Index t, Index v) {
   return s.uvs[t][0];
 }
 
+/// Every triangle's edges as ((smaller point, larger point), triangle), sorted: the two
+/// triangles of an interior edge of a manifold come next to each other.
+using HalfEdge = std::pair<std::pair<Index, Index>, Index>;
+std::vector<HalfEdge> sorted_half_edges(const std::vector<Triangle>& triangles) {
+  std::vector<HalfEdge> half;
+  half.reserve(3 * triangles.size());
+  for (Index t = 0; t < triangles.size(); ++t)
+    for (int k = 0; k < 3; ++k) {
+      const Index a = triangles[t][k], b = triangles[t][(k + 1) % 3];
+      half.push_back({{std::min(a, b), std::max(a, b)}, t});
+    }
+  std::sort(half.begin(), half.end());
+  return half;
+}
+
 /// Sorted small set of chart labels (a vertex on a seam belongs to every chart that meets there).
 using Labels = std::vector<Index>;
 
@@ -549,14 +564,7 @@ std::size_t relabel_seam_triangles(const SourceAtlas& atlas, UVSurface& s, const
   if (changed > 0) {
     // Seam edges again: between triangles of different charts, and the listed ones inside one
     // chart whose two triangles still give a shared corner different UVs (the jumps).
-    std::vector<std::pair<std::pair<Index, Index>, Index>> half;
-    half.reserve(3 * nt);
-    for (Index t = 0; t < nt; ++t)
-      for (int k = 0; k < 3; ++k) {
-        const Index a = s.triangles[t][k], b = s.triangles[t][(k + 1) % 3];
-        half.push_back({{std::min(a, b), std::max(a, b)}, t});
-      }
-    std::sort(half.begin(), half.end());
+    const std::vector<HalfEdge> half = sorted_half_edges(s.triangles);
     std::vector<std::pair<Index, Index>> listed;
     for (const auto& [a, b] : s.seam_edges) listed.emplace_back(std::min(a, b), std::max(a, b));
     std::sort(listed.begin(), listed.end());
@@ -1129,14 +1137,7 @@ UVSurface cut_along_seams(const SourceAtlas& atlas, const std::vector<Vec3>& poi
     s.chart[t] = c.empty() || std::binary_search(c.begin(), c.end(), at_centroid) ? at_centroid : c.front();
   });
   // Seam edges: between triangles of different charts.
-  std::vector<std::pair<std::pair<Index, Index>, Index>> half;
-  half.reserve(3 * nt);
-  for (Index t = 0; t < nt; ++t)
-    for (int k = 0; k < 3; ++k) {
-      const Index a = s.triangles[t][k], b = s.triangles[t][(k + 1) % 3];
-      half.push_back({{std::min(a, b), std::max(a, b)}, t});
-    }
-  std::sort(half.begin(), half.end());
+  const std::vector<HalfEdge> half = sorted_half_edges(s.triangles);
   for (std::size_t i = 0; i + 1 < half.size(); ++i)
     if (half[i].first == half[i + 1].first && s.chart[half[i].second] != s.chart[half[i + 1].second] &&
         (i + 2 >= half.size() || half[i + 2].first != half[i].first))
