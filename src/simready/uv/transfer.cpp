@@ -189,6 +189,12 @@ Labels make_labels(Index a, Index b) {
   return a < b ? Labels{a, b} : Labels{b, a};
 }
 
+/// Adds chart c to l (kept sorted, once).
+void add_label(Labels& l, Index c) {
+  const auto at = std::lower_bound(l.begin(), l.end(), c);
+  if (at == l.end() || *at != c) l.insert(at, c);
+}
+
 double corner_angle(const Vec3& at, const Vec3& a, const Vec3& b) {
   const Vec3 u = a - at, v = b - at;
   const double nu = u.norm(), nv = v.norm();
@@ -503,11 +509,7 @@ std::size_t relabel_seam_triangles(const SourceAtlas& atlas, UVSurface& s, const
   std::vector<Labels> charts_at(s.points.size());
   for (Index t = 0; t < nt; ++t)
     if (s.chart[t] != kNone)
-      for (Index v : s.triangles[t]) {
-        Labels& l = charts_at[v];
-        if (!std::binary_search(l.begin(), l.end(), s.chart[t]))
-          l.insert(std::upper_bound(l.begin(), l.end(), s.chart[t]), s.chart[t]);
-      }
+      for (Index v : s.triangles[t]) add_label(charts_at[v], s.chart[t]);
   const std::vector<Vec3> normals = vertex_normals(s.points, s.triangles);
   std::vector<Index> new_chart(candidates.size(), kNone);
   std::vector<std::array<Vec2, 3>> new_uvs(candidates.size());
@@ -521,19 +523,19 @@ std::size_t relabel_seam_triangles(const SourceAtlas& atlas, UVSurface& s, const
     // corner lies just across it).
     Labels shared = common(charts_at[tri[0]], charts_at[tri[1]]);
     for (const Labels& more : {common(charts_at[tri[1]], charts_at[tri[2]]), common(charts_at[tri[2]], charts_at[tri[0]])})
-      for (const Index c : more)
-        if (!std::binary_search(shared.begin(), shared.end(), c))
-          shared.insert(std::upper_bound(shared.begin(), shared.end(), c), c);
+      for (const Index c : more) add_label(shared, c);
     const Vec3 g = centroid(s.points, tri), n = face_normal(s.points, tri);
     for (const Index c : shared) {
       if (c == s.chart[t]) continue;
       // Each corner projected inside the chart, or (a corner off the chart lands on its border)
       // the affine map of the chart's host at the centroid extended to every corner.
-      std::array<Vec2, 3> projected, extended;
-      for (int k = 0; k < 3; ++k) projected[k] = atlas.uv_at(atlas.locate(s.points[tri[k]], normals[tri[k]], c));
       const Host h = atlas.locate(g, n, c);
       if (!h.found() || atlas.chart(h.triangle) != c) continue;
-      for (int k = 0; k < 3; ++k) extended[k] = atlas.uv_extended(h.triangle, s.points[tri[k]]);
+      std::array<Vec2, 3> projected, extended;
+      for (int k = 0; k < 3; ++k) {
+        projected[k] = atlas.uv_at(atlas.locate(s.points[tri[k]], normals[tri[k]], c));
+        extended[k] = atlas.uv_extended(h.triangle, s.points[tri[k]]);
+      }
       // UVs that would turn against the chart's host (unless the host is a fold of the source's
       // map, or the triangle faces away from it) are no candidates: a flip is a defect of its own.
       const double host_turn = atlas.uv_area2(h.triangle);
