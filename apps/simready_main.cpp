@@ -489,7 +489,8 @@ int main(int argc, char** argv) {
                       "the edge there (default 0: never)")->check(CLI::NonNegativeNumber);
   convert->add_option("--uv-bend", o.uv_bend_texels, "Cut: along the creases of the source where its UVs bend inside "
                       "one chart (turning by a degree or more, longer than two target edge lengths) so that a rounding "
-                      "one voxel in radius would miss them by this many texels, as along seams (default 0: never)")->check(CLI::NonNegativeNumber);
+                      "one voxel in radius would miss them by this many texels, as along seams; a part with such creases is "
+                      "cut both with and without them and the cut with fewer broken faces kept (default 4; 0: never)")->check(CLI::NonNegativeNumber);
   convert->add_option("--uv-source-kink", o.uv_source_kink_texels, "Cut: along the source's edges inside one chart "
                       "where its UVs kink or fold back (the surface turning by under 20 degrees, in chains spanning two "
                       "target edge lengths) so that a triangle across them would miss them by this many texels, as "

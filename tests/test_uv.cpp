@@ -1372,12 +1372,15 @@ TEST(UVTransfer, BisectionStopsWhereSmallerTrianglesDoNotHelp) {
   EXPECT_LE(bisected["rounds"].get<int>(), 2);
   const double before = bisected["first_triangles"].get<double>();
   EXPECT_LT(part["quality"]["triangles"].get<double>(), 1.25 * before);
-  // Before it, the refinement keeps both rounds, judged by the broken faces' area and share,
+  // Before it, the refinement keeps its rounds, judged by the broken faces' area and share,
   // not their number (276 -> 308 broken faces in round 1 dropped it by number): measured 0.81%
   // broken in the end, 1.24% when it was dropped. The map's kinks and folds (its midline's
-  // mirrored texture) are cut before (29 edges of the source): 0.77% -> 0.37% broken.
+  // mirrored texture) are cut before (29 edges of the source): 0.77% -> 0.37% broken. Its
+  // creases where the map bends are cut too (0.37% -> 0.29%; the refinement then keeps one
+  // round of two, the second adding broken faces).
   const auto& refined = part["uv"]["cut"]["refined_uv"];
-  EXPECT_EQ(refined["rounds_kept"].get<int>(), 2) << refined.dump();
+  EXPECT_GE(refined["rounds_kept"].get<int>(), 1) << refined.dump();
+  EXPECT_TRUE(part["uv"]["bend_cuts"]["kept"].get<bool>()) << part["uv"]["bend_cuts"].dump();
   EXPECT_GT(part["uv"]["source_kink_edges"].get<std::size_t>(), 10u);
   EXPECT_LT(transferred(cut)["broken_faces_percent"].get<double>(), 0.5);
   EXPECT_TRUE(cut["total"]["simulation_ready"].get<bool>());
@@ -1432,6 +1435,17 @@ TEST_P(UVCutModel, CutKeepsTheSeamsAndTheSurfaceSimulationReady) {
   // The second cut's needles and caps are flipped, collapsed or moved away.
   for (const auto& p : cut["parts"])
     EXPECT_GT(p["quality"]["min_angle_degrees"].get<double>(), GetParam().min_angle_degrees) << p["name"];
+  // A part whose source has bend cuts was cut both with and without them: the one kept has no
+  // more broken faces, and its figures are the part's (blub: its creases, cut, leave 0.6%).
+  for (const auto& p : cut["parts"]) {
+    if (!p["uv"].contains("bend_cuts")) continue;
+    const auto& both = p["uv"]["bend_cuts"];
+    const bool with = both["kept"].get<bool>();
+    const auto &kept = both[with ? "with" : "without"], &other = both[with ? "without" : "with"];
+    EXPECT_LE(kept["broken_faces_percent"].get<double>(), other["broken_faces_percent"].get<double>()) << both.dump();
+    EXPECT_DOUBLE_EQ(kept["broken_faces_percent"].get<double>(),
+                     p["uv"]["fidelity"]["transferred"]["broken_faces_percent"].get<double>());
+  }
 }
 
 INSTANTIATE_TEST_SUITE_P(Data, UVCutModel,
@@ -1561,6 +1575,7 @@ TEST(UVTransfer, KinkCutsHalveTheBrokenFacesOfTheSpidersPrismLeg) {
     pipeline::ConvertOptions o;
     o.uv_kink_texels = kink;
     o.uv_source_kink_texels = 0;  // the kinks of the source's map cut before (0.68% broken without these)
+    o.uv_bend_texels = 0;         // and its creases (see the next test)
     const nlohmann::json report = convert_report(leg, o);
     const auto& part = report["parts"][0];
     EXPECT_EQ(part["uv"]["cut"]["kink_cuts"].get<std::size_t>() > 0, kink > 0);
@@ -1596,8 +1611,18 @@ TEST(UVTransfer, BendCutsAlongTheSpidersPrismLegLeaveAFractionOfItsFacesBroken) 
     const auto& uv = report["parts"][0]["uv"];
     EXPECT_EQ(uv["source_bend_edges"].get<std::size_t>() > 0, bend > 0);
     slits.push_back(uv["source_slit_edges"].get<std::size_t>());
-    return ready_broken_percent(report, "bend " + std::to_string(bend));
+    const double percent = ready_broken_percent(report, "bend " + std::to_string(bend));
+    if (bend > 0) {
+      // Cut both ways, the cut along the creases kept, and both figures reported.
+      const auto& both = uv["bend_cuts"];
+      EXPECT_EQ(both["edges"].get<std::size_t>(), uv["source_bend_edges"].get<std::size_t>());
+      EXPECT_TRUE(both["kept"].get<bool>()) << both.dump();
+      EXPECT_DOUBLE_EQ(both["with"]["broken_faces_percent"].get<double>(), percent);
+      EXPECT_GT(both["without"]["broken_faces_percent"].get<double>(), 2 * percent) << both.dump();
+    }
+    return percent;
   };
+  EXPECT_EQ(pipeline::ConvertOptions{}.uv_bend_texels, 4.0);  // the default
   const double without = broken(0), with = broken(4);
   // Measured: 1.09% without, 0.40% with (2.3% without before the round on the broken faces
   // only could take three times the triangles).

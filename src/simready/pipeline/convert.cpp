@@ -1035,27 +1035,32 @@ std::optional<metrics::UVFidelity> bisect_uv_strays(Part& part, const uv::Source
 /// all of it).
 constexpr double kBisectTolerance = 0.5;
 
-/// Stage 2 for one part: UVs onto part.result by the chosen mode. The cut mode changes the
-/// surface (cut, then remeshed with the cuts hard) and verifies it again; when that result is
-/// not simulation ready it falls back to the unremeshed cut, then to island labelling on the
-/// stage 1 surface, with a warning.
-void transfer_part_uvs(Part& part, uv::TransferMode mode, const Mesh& tri, const ConvertOptions& options,
-                       std::array<double, 2> texels, double* tetgen_seconds) {
-  const auto t0 = Clock::now();
+/// The creases and kinks of the source that the cut of \p part cuts like seams (uv::BendCuts).
+uv::BendCuts bend_cuts(const Part& part, const ConvertOptions& options, std::array<double, 2> texels) {
   uv::BendCuts bends;
   bends.min_texels = options.uv_bend_texels;
   bends.voxel = part.voxel_size;
   // Only creases longer than two output edges: an output with triangles as large as the
   // source's crosses creases whichever way it is cut (on spot a cut at 4 texels changes the
   // largest error 1.8 -> 2.4 texels for nothing); the prisms of a coarse model are what it mends.
-  const nlohmann::json& remesh = part.report["remesh"];
-  if (remesh.contains("target_edge_length") && remesh["target_edge_length"].is_number())
-    bends.min_length = 2 * remesh["target_edge_length"].get<double>();
+  const auto remesh = part.report.find("remesh");
+  if (remesh != part.report.end() && remesh->contains("target_edge_length") && (*remesh)["target_edge_length"].is_number())
+    bends.min_length = 2 * (*remesh)["target_edge_length"].get<double>();
   bends.texture_width = texels[0];
   bends.texture_height = texels[1];
   bends.edge_length = bends.min_length / 2;
   bends.kink_texels = options.uv_source_kink_texels;
-  uv::SourceAtlas atlas(tri, part.source_parts, mode == uv::TransferMode::cut ? bends : uv::BendCuts{});
+  return bends;
+}
+
+/// Stage 2 for one part with the given source atlas cuts: UVs onto part.result by the chosen
+/// mode. The cut mode changes the surface (cut, then remeshed with the cuts hard) and verifies
+/// it again; when that result is not simulation ready it falls back to the unremeshed cut, then
+/// to island labelling on the stage 1 surface, with a warning.
+void transfer_part_uvs(Part& part, uv::TransferMode mode, const Mesh& tri, const ConvertOptions& options,
+                       std::array<double, 2> texels, double* tetgen_seconds, const uv::BendCuts& bends) {
+  const auto t0 = Clock::now();
+  uv::SourceAtlas atlas(tri, part.source_parts, bends);
   nlohmann::json& j = part.report["uv"];
   j = {{"mode", uv::to_string(mode)},
        {"source_islands", atlas.num_islands()},
@@ -1398,6 +1403,61 @@ void transfer_part_uvs(Part& part, uv::TransferMode mode, const Mesh& tri, const
   j["fidelity"] = metrics::to_json(*part.uv_fidelity);
   j["fidelity_seconds"] = seconds_since(t1);
   part.uv = std::move(s);
+}
+
+/// What stage 2 changes in a part, to run it again another way.
+struct UVState {
+  Part::Saved shape;
+  std::vector<std::string> warnings, failures;
+  std::optional<uv::UVSurface> uv;
+  std::optional<metrics::UVFidelity> fidelity;
+  std::map<std::string, metrics::UVFidelity> baselines;
+};
+UVState save_uv_state(const Part& part) {
+  return {part.save(), part.warnings, part.failures, part.uv, part.uv_fidelity, part.uv_baselines};
+}
+void restore_uv_state(Part& part, UVState state) {
+  part.restore(std::move(state.shape));
+  part.warnings = std::move(state.warnings);
+  part.failures = std::move(state.failures);
+  part.uv = std::move(state.uv);
+  part.uv_fidelity = std::move(state.fidelity);
+  part.uv_baselines = std::move(state.baselines);
+}
+
+/// Stage 2 for one part (see above). A cut whose atlas has bend cuts (uv::BendCuts::min_texels)
+/// is made both with and without them, and the one with fewer broken faces (then the smaller
+/// largest error) is kept: the cut along a crease mends a prism the texture wraps around (the
+/// assimp spider's legs), but on a cage whose creases meet seams at its corners (blub) it leaves
+/// slivers that the refinement cannot mend. The report's `uv.bend_cuts` has both figures.
+void transfer_part_uvs(Part& part, uv::TransferMode mode, const Mesh& tri, const ConvertOptions& options,
+                       std::array<double, 2> texels, double* tetgen_seconds) {
+  uv::BendCuts bends = bend_cuts(part, options, texels);
+  if (mode != uv::TransferMode::cut) bends = {};
+  if (!(bends.min_texels > 0)) {
+    transfer_part_uvs(part, mode, tri, options, texels, tetgen_seconds, bends);
+    return;
+  }
+  const auto t0 = Clock::now();
+  UVState before = save_uv_state(part);
+  transfer_part_uvs(part, mode, tri, options, texels, tetgen_seconds, bends);
+  const std::size_t edges = part.report["uv"].value("source_bend_edges", std::size_t{0});
+  if (edges == 0 || !part.uv_fidelity) return;
+  UVState with_bends = save_uv_state(part);
+  restore_uv_state(part, std::move(before));
+  bends.min_texels = 0;
+  transfer_part_uvs(part, mode, tri, options, texels, tetgen_seconds, bends);
+  if (!part.uv_fidelity) return;
+  const metrics::UVErrorSummary &a = with_bends.fidelity->transferred, &b = part.uv_fidelity->transferred;
+  const bool keep_bends = a.broken_faces * b.faces < b.broken_faces * a.faces ||
+                          (a.broken_faces * b.faces == b.broken_faces * a.faces && a.max < b.max);
+  auto figures = [](const metrics::UVErrorSummary& f) {
+    return nlohmann::json{{"broken_faces_percent", f.broken_percent()}, {"max_texels", f.max}, {"faces", f.faces}};
+  };
+  const nlohmann::json record = {{"edges", edges}, {"kept", keep_bends}, {"with", figures(a)}, {"without", figures(b)},
+                                 {"seconds", seconds_since(t0)}};
+  if (keep_bends) restore_uv_state(part, std::move(with_bends));
+  part.report["uv"]["bend_cuts"] = record;
 }
 
 }  // namespace

@@ -69,8 +69,9 @@ struct ConvertOptions {
   double uv_kink_texels = 0.0;
   /// cut: a crease of the source inside one chart, longer than two target edge lengths, where the
   /// map bends so that a rounding one voxel in radius would miss it by this many texels
-  /// (uv::BendCuts) is cut like a seam (0: never).
-  double uv_bend_texels = 0.0;
+  /// (uv::BendCuts) is cut like a seam (0: never). A part whose source has such creases is cut
+  /// both with and without them, and the cut with fewer broken faces is kept.
+  double uv_bend_texels = 4.0;
   /// cut: an edge of the source inside one chart where the map kinks or folds back (on a surface
   /// turning by under 20 degrees, in a chain of such edges spanning two target edge lengths) so
   /// much that an output triangle straddling it would miss the map by this many texels
