@@ -1478,7 +1478,13 @@ INSTANTIATE_TEST_SUITE_P(Data, UVCutModel,
                                            // closest host was preferred to a farther part of it
                                            // facing the query; measured 4.0, 0.003% broken
                                            // (1 face), density 99.26%, p99 0.40, angle 5.0.
-                                           CutBounds{"anatomical_uv/sofa_head.obj", 0.02, 99.2, 3.0, 0.5, 8.0, 0.2}),
+                                           CutBounds{"anatomical_uv/sofa_head.obj", 0.02, 99.2, 3.0, 0.5, 8.0, 0.2},
+                                           // The assimp spider (UVs outside [0, 1], 768^2): its
+                                           // legs' creases cut (bend cuts), measured 0.005%
+                                           // broken (12 of 265,128 faces; 0.42% before), p99
+                                           // 0.74, max 5.5, density 98.03%, 20 flipped, smallest
+                                           // angle 0.046 (the second cut's slivers).
+                                           CutBounds{"broken_uv/assimp_spider/spider.obj", 0.05, 97.5, 0.01, 1.0, 8.0, 0.05}),
                          [](const auto& info) { return ::simready::test::test_name_from_path(info.param.path); });
 
 TEST(UVTransfer, MakehumanWithHelpersComesOutDisjointWithItsSkinMapped) {
