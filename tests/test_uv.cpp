@@ -6,6 +6,7 @@
 #include "simready/mesh/triangulate.hpp"
 #include "simready/metrics/uv_fidelity.hpp"
 #include "simready/pipeline/convert.hpp"
+#include "simready/uv/off_chart.hpp"
 #include "simready/uv/onto_source.hpp"
 #include "simready/uv/slivers.hpp"
 #include "simready/uv/source_atlas.hpp"
@@ -120,6 +121,17 @@ FlatTarget flat_target(const uv::SourceAtlas& atlas, double x0, int columns) {
 
 /// A roof z = -|x| over x in [-1, 1], y in [0, 1] (a 90-degree ridge along y), 20 x 10 quads in
 /// one chart, its UVs the roof unfolded: u = 0.5 + x / 2, v = y.
+/// Appends triangle \p t of \p s's points to \p s in \p chart, its corners' UVs from that chart's
+/// map at their closest points (normal +z).
+void add_face_in_chart(uv::UVSurface& s, const uv::SourceAtlas& atlas, const Triangle& t, Index chart) {
+  std::array<Vec2, 3> uv;
+  for (int k = 0; k < 3; ++k) uv[k] = atlas.uv_at(atlas.locate(s.points[t[k]], Vec3::UnitZ(), chart));
+  s.triangles.push_back(t);
+  s.uvs.push_back(uv);
+  s.chart.push_back(chart);
+  s.created.push_back(0);
+}
+
 Mesh roof_with_one_chart() {
   Mesh roof;
   roof.part_names = {"roof"};
@@ -1244,6 +1256,129 @@ TEST(Slivers, NoTriangleIsMadeOverTheOtherChartWhereTheSourceSeamBendsAwayFromTh
   EXPECT_GT(changed, 0u);
 }
 
+TEST(OffChart, AFaceReachingAcrossASeamAtOneCornerIsCutAlongItAndAFaceInsideAnotherChartTakesIt) {
+  // A flat square [-1, 1]^2 in two charts, x < 0 (X) and x > 0 (Y), far apart in the atlas. A
+  // face of chart X has two corners in X (one on the seam) and one at x = 0.3 in Y, so its UVs
+  // there are X's map extended over the seam, as are the face's across its stray edge.
+  Mesh square;
+  square.part_names = {"square"};
+  square.points = {{-1, -1, 0}, {0, -1, 0}, {1, -1, 0}, {-1, 1, 0}, {0, 1, 0}, {1, 1, 0}};
+  for (const Index p : {0, 1, 4, 3}) square.uvs.emplace_back((square.points[p].x() + 1) / 4, square.points[p].y() / 2 + 0.5);
+  for (const Index p : {1, 2, 5, 4}) square.uvs.emplace_back(0.5 + square.points[p].x() / 4, square.points[p].y() / 2 + 0.5);
+  const Index left[4] = {0, 1, 4, 3}, right[4] = {1, 2, 5, 4}, left_uv[4] = {0, 1, 2, 3}, right_uv[4] = {4, 5, 6, 7};
+  square.add_face(left, left_uv, 4, 0, kNone);
+  square.add_face(right, right_uv, 4, 0, kNone);
+  const uv::SourceAtlas atlas(triangulate(square), {});
+  ASSERT_EQ(atlas.num_charts(), 2u);
+  const Index X = atlas.chart(atlas.locate(Vec3(-0.5, 0, 0)).triangle), Y = atlas.chart(atlas.locate(Vec3(0.5, 0, 0)).triangle);
+  ASSERT_NE(X, Y);
+  uv::UVSurface s;
+  s.points = {{-0.5, 0.2, 0}, {0.3, 0.3, 0}, {0, 0.8, 0}, {0, -0.6, 0}, {0.2, 0.9, 0}, {0.6, 0.5, 0}};
+  const Index q = 0, stray = 1, on_seam = 2;
+  auto add = [&](const Triangle& t, Index chart) { add_face_in_chart(s, atlas, t, chart); };
+  add({q, stray, on_seam}, X);   // reaches into Y at one corner
+  add({stray, q, 3}, X);         // across the stray edge
+  add({stray, 5, 4}, X);         // wholly in Y, labelled X
+  add({on_seam, stray, 4}, Y);   // the stray corner's side of the seam (a neighbour of the others)
+  metrics::UVFidelityOptions fo;
+  fo.match_tolerance = 1e-3;
+  auto face_error = [&](std::size_t t) {
+    double e = 0;
+    const Triangle& f = s.triangles[t];
+    for (const double w0 : {0.1, 0.3, 0.6})
+      for (const double w1 : {0.1, 0.3}) {
+        const double w2 = 1 - w0 - w1;
+        e = std::max(e, metrics::sample_error(atlas, w0 * s.points[f[0]] + w1 * s.points[f[1]] + w2 * s.points[f[2]], Vec3::UnitZ(),
+                                              w0 * s.uvs[t][0] + w1 * s.uvs[t][1] + w2 * s.uvs[t][2], fo));
+      }
+    return e;
+  };
+  EXPECT_GT(face_error(0), 50.0);
+  EXPECT_GT(face_error(2), 50.0);
+  uv::OffChartOptions oo;
+  oo.tolerance = 1e-3;
+  oo.stray_distance = 0.05;
+  const uv::OffChartResult r = uv::split_off_chart_corners(atlas, s, {1, 0, 1, 0}, oo);
+  EXPECT_EQ(r.faces, 2u);
+  EXPECT_EQ(r.relabelled, 1u);
+  ASSERT_EQ(s.triangles.size(), 6u);
+  ASSERT_EQ(s.points.size(), 7u);
+  // The split point: where the stray edge crosses x = 0 (5/8 of the way from q).
+  EXPECT_NEAR(s.points[6].x(), 0.0, 1e-6);
+  EXPECT_NEAR(s.points[6].y(), 0.2625, 1e-6);
+  EXPECT_EQ(s.chart[2], Y);
+  std::size_t in_y_with_stray = 0;
+  for (std::size_t t = 0; t < s.triangles.size(); ++t) {
+    EXPECT_LT(face_error(t), 0.01) << "face " << t;
+    const auto& f = s.triangles[t];
+    if (std::count(f.begin(), f.end(), stray) && s.chart[t] == Y) ++in_y_with_stray;
+  }
+  // The stray halves of the face and of the one across (its third corner on the seam), the
+  // relabelled face, the Y face.
+  EXPECT_EQ(in_y_with_stray, 4u);
+  // The seams now run along the split: the edge (m, on_seam) between the two halves.
+  const auto seam = std::make_pair(std::min<Index>(6, on_seam), std::max<Index>(6, on_seam));
+  EXPECT_NE(std::find(s.seam_edges.begin(), s.seam_edges.end(), seam), s.seam_edges.end());
+}
+
+TEST(OntoSource, AJunctionOffThePointWhereItsChartsMeetMovesThere) {
+  // A flat square fan of four triangles around the origin, each its own chart in its own corner
+  // of the atlas: four seams meet at the origin. The target is the same fan with its junction
+  // 0.08 to the right, inside the right-hand chart: the other three faces reach into it with
+  // their own charts' UVs (a broken face, several texels off). The junction goes back there.
+  Mesh fan;
+  fan.part_names = {"fan"};
+  const Vec3 rim[4] = {{1, -1, 0}, {1, 1, 0}, {-1, 1, 0}, {-1, -1, 0}};
+  fan.points = {Vec3::Zero(), rim[0], rim[1], rim[2], rim[3]};
+  for (Index k = 0; k < 4; ++k) {
+    const Vec2 offset(0.5 * (k % 2), 0.5 * (k / 2));
+    const Index p[3] = {0, k + 1, (k + 1) % 4 + 1};
+    Index u[3];
+    for (int i = 0; i < 3; ++i) {
+      u[i] = static_cast<Index>(fan.uvs.size());
+      fan.uvs.push_back(offset + Vec2(0.25, 0.25) + 0.2 * fan.points[p[i]].head<2>());
+    }
+    fan.add_face(p, u, 3, 0, kNone);
+  }
+  const uv::SourceAtlas atlas(fan, {});
+  ASSERT_EQ(atlas.num_charts(), 4u);
+  uv::UVSurface s;
+  s.points = {Vec3(0.08, 0, 0), rim[0], rim[1], rim[2], rim[3]};
+  for (Index k = 0; k < 4; ++k) {
+    const Triangle t{0, k + 1, (k + 1) % 4 + 1};
+    add_face_in_chart(s, atlas, t, atlas.chart(atlas.locate(Vec3(0.5 * (rim[k] + rim[(k + 1) % 4]) * 0.9), Vec3::UnitZ()).triangle));
+  }
+  metrics::UVFidelityOptions fo;
+  fo.match_tolerance = 1e-3;
+  auto worst = [&] {
+    double e = 0;
+    for (std::size_t t = 0; t < s.triangles.size(); ++t)
+      for (const double w0 : {0.2, 0.6})
+        for (const double w1 : {0.2, 0.3}) {
+          const Triangle& f = s.triangles[t];
+          const double w2 = 1 - w0 - w1;
+          e = std::max(e, metrics::sample_error(atlas, w0 * s.points[f[0]] + w1 * s.points[f[1]] + w2 * s.points[f[2]],
+                                                Vec3::UnitZ(), w0 * s.uvs[t][0] + w1 * s.uvs[t][1] + w2 * s.uvs[t][2], fo));
+        }
+    return e;
+  };
+  EXPECT_GT(worst(), 4.0);
+  uv::OntoSourceOptions oo;
+  oo.reach = 0.02;  // too short for the junction's move
+  oo.min_offset = 1e-4;
+  uv::UVSurface unmoved = s;
+  EXPECT_EQ(uv::move_onto_source(atlas, s, fo, oo), 0u);
+  oo.junction_reach = 0.2;
+  EXPECT_EQ(uv::move_onto_source(atlas, s, fo, oo), 1u);
+  EXPECT_NEAR(s.points[0].norm(), 0.0, 1e-12);
+  EXPECT_LT(worst(), 0.01);
+  // Out of the junction's reach it stays.
+  s = unmoved;
+  oo.junction_reach = 0.05;
+  EXPECT_EQ(uv::move_onto_source(atlas, s, fo, oo), 0u);
+  EXPECT_EQ(s.points[0], Vec3(0.08, 0, 0));
+}
+
 TEST(OntoSource, SeamlessPointsAboveARidgeMoveOntoItAndTheirFacesMatchTheSourceMap) {
   // A roof z = -|x| (a 90-degree ridge along y) with one chart, its UVs the roof unfolded. A
   // target strip over it whose ridge points float 0.05 above the ridge: each face's closest
@@ -1656,10 +1791,15 @@ TEST(UVTransfer, ToothWhoseEveryTriangleIsItsOwnChartIsCutAlongEveryEdgeOfItsSou
   EXPECT_EQ(part["uv"]["source_sheets"].get<std::size_t>(), 472u);
   EXPECT_FALSE(part["uv"].contains("fallback"));
   const auto& t = transferred(r);
-  // Measured: 0.02% broken (3 of 17513 faces), p99 0.006 texel; island labelling on the same
-  // surface: 24% broken, p99 216 texels.
-  EXPECT_LT(t["broken_faces_percent"].get<double>(), 0.1);
+  // Measured: no broken face of 17555, p99 0.004 texel, max 0.14 (2 broken faces, max 196
+  // texels, before the faces reaching off their chart at a seam point were cut along the seam);
+  // island labelling on the same surface: 24% broken, p99 216 texels.
+  EXPECT_EQ(t["broken_faces"].get<std::size_t>(), 0u);
   EXPECT_LT(t["texels"]["p99"].get<double>(), 0.05);
+  EXPECT_LT(t["texels"]["max"].get<double>(), 2.0);
+  const auto& off_chart = part["uv"]["cut"]["off_chart"];
+  EXPECT_GT(off_chart["split_faces"].get<std::size_t>(), 0u);
+  EXPECT_LT(off_chart["broken_faces"]["after"].get<std::size_t>(), off_chart["broken_faces"]["before"].get<std::size_t>());
   EXPECT_GT(r["total"]["uv_comparison"]["island"]["transferred"]["broken_faces_percent"].get<double>(), 10.0);
 }
 

@@ -15,6 +15,7 @@
 #include "simready/remesh/sizing.hpp"
 #include "simready/sdf/level_set.hpp"
 #include "simready/tet/tetgen_check.hpp"
+#include "simready/uv/off_chart.hpp"
 #include "simready/uv/onto_source.hpp"
 #include "simready/uv/slivers.hpp"
 #include "simready/uv/transfer.hpp"
@@ -1031,6 +1032,103 @@ std::optional<metrics::UVFidelity> bisect_uv_strays(Part& part, const uv::Source
   return f;
 }
 
+/// The faces of a cut surface that reach off their chart at one corner (the broken ones and all
+/// at seam points), cut along the seam they cross (uv::split_off_chart_corners), in up to four
+/// rounds, each made again without the changes that leave more faces broken or flipped than
+/// they replace, and kept when no more UV triangles flip and fewer faces are broken in all (or
+/// as many, none of its changes leaving more, and a smaller largest error); kept when the
+/// surface still verifies (its positions do not change; its triangles do).
+/// \pre part.result is s's surface, verified; \p measured is s's fidelity
+/// \return s's fidelity on return, or none when s is left as it was
+std::optional<metrics::UVFidelity> split_off_chart_faces(Part& part, const uv::SourceAtlas& atlas, uv::UVSurface& s,
+                                                         const metrics::UVFidelity& measured,
+                                                         const metrics::UVFidelityOptions& fo, double voxel,
+                                                         const ConvertOptions& options, double* tetgen_seconds,
+                                                         nlohmann::json& report) {
+  const auto t0 = Clock::now();
+  uv::OffChartOptions oo;
+  oo.tolerance = 0.15 * voxel;
+  oo.stray_distance = 0.3 * voxel;
+  // Rounds: a face next to one split in a round waits for the next; kept while they mend.
+  uv::UVSurface next = s;
+  metrics::UVFidelity g = measured;
+  std::size_t candidates = 0, split = 0, relabelled = 0;
+  int rounds = 0;
+  for (; rounds < 4; ++rounds) {
+    // The broken faces, and every face at a seam point: the figures sample a face at a few
+    // points, which can miss the corner of it that strays.
+    std::vector<char> on_seam(next.points.size(), 0);
+    for (const auto& [a, b] : next.seam_edges) on_seam[a] = on_seam[b] = 1;
+    std::vector<char> candidate(next.triangles.size(), 0);
+    std::size_t count = 0;
+    for (std::size_t t = 0; t < next.triangles.size(); ++t) {
+      const Triangle& f = next.triangles[t];
+      count += candidate[t] = !next.created[t] && (g.faces[t].max_error > fo.broken_texels || on_seam[f[0]] || on_seam[f[1]] || on_seam[f[2]]);
+    }
+    if (rounds == 0) candidates = count;
+    if (count == 0) break;
+    // A change that leaves more of its faces broken or flipped than the faces it replaced is
+    // left out and the round made again without it (three times at most): a split can bring
+    // to light a stray corner of the face across it, which the next round mends.
+    uv::UVSurface trial;
+    uv::OffChartResult done;
+    metrics::UVFidelity h;
+    bool clean = false;
+    bool changed = false;
+    for (int attempt = 0; attempt < 4 && !clean; ++attempt) {
+      trial = next;
+      done = uv::split_off_chart_corners(atlas, trial, candidate, oo);
+      changed = done.faces + done.relabelled > 0;
+      if (!changed) break;
+      h = metrics::measure_uv_fidelity(atlas, trial, fo);
+      clean = true;
+      // Per change: its faces broken or flipped before (the faces it replaced) and after.
+      std::map<Index, std::pair<int, int>> tally;
+      for (std::size_t t = 0; t < trial.triangles.size(); ++t) {
+        const Index from = done.origin[t];
+        if (from == kNone) continue;
+        auto bad = [&](const metrics::FaceFidelity& x) { return x.max_error > fo.broken_texels || x.flipped; };
+        tally[from].second += bad(h.faces[t]);
+        if (t < next.triangles.size()) tally[from].first += bad(g.faces[t]);
+      }
+      for (const auto& [from, counts] : tally)
+        if (counts.second > counts.first && candidate[from]) {
+          candidate[from] = 0;
+          clean = false;
+        }
+    }
+    // Kept with fewer broken faces in all, or as many, clean and a smaller largest error.
+    const bool fewer = h.transferred.broken_faces < g.transferred.broken_faces;
+    if (!changed || h.transferred.flipped_faces > g.transferred.flipped_faces ||
+        !(fewer || (h.transferred.broken_faces == g.transferred.broken_faces && clean && h.transferred.max < g.transferred.max)))
+      break;
+    next = std::move(trial);
+    g = std::move(h);
+    split += done.faces;
+    relabelled += done.relabelled;
+  }
+  if (candidates == 0) return std::nullopt;
+  nlohmann::json r = {{"candidates", candidates}, {"rounds_kept", rounds}, {"split_faces", split}, {"relabelled_faces", relabelled},
+                      {"broken_faces", {{"before", measured.transferred.broken_faces}, {"after", g.transferred.broken_faces}}},
+                      {"max_texels", {{"before", measured.transferred.max}, {"after", g.transferred.max}}},
+                      {"seconds", seconds_since(t0)}};
+  if (rounds == 0) {
+    report["off_chart"] = std::move(r);
+    return std::nullopt;
+  }
+  VerifiedPart verified = save_verified(part);
+  part.result = {next.points, next.triangles};
+  if (!verify_part(part, options.run_tetgen, tetgen_seconds)) {
+    r["dropped"] = "not simulation ready (" + part.failures.front() + ")";
+    restore_verified(part, std::move(verified));
+    report["off_chart"] = std::move(r);
+    return std::nullopt;
+  }
+  report["off_chart"] = std::move(r);
+  s = std::move(next);
+  return g;
+}
+
 /// bisect_uv_strays works down to this fraction of --uv-tolerance (the remesh's refinement, to
 /// all of it).
 constexpr double kBisectTolerance = 0.5;
@@ -1160,6 +1258,7 @@ void transfer_part_uvs(Part& part, uv::TransferMode mode, const Mesh& tri, const
     uv::UVSurface unmoved = s;
     uv::OntoSourceOptions oo;
     oo.reach = 0.5 * voxel;
+    oo.junction_reach = 2.5 * voxel;
     oo.min_offset = 0.02 * voxel;
     if (part.contact_tree) {
       const TriangleBVH* contact = part.contact_tree.get();
@@ -1168,12 +1267,41 @@ void transfer_part_uvs(Part& part, uv::TransferMode mode, const Mesh& tri, const
     }
     const std::size_t moved = uv::move_onto_source(atlas, s, fo, oo);
     if (moved == 0) return;
+    // The moves are judged at ten points of each face; one can still break a face at the
+    // figures' own samples: the moved points of a face broken by them go back (up to three rounds).
+    std::optional<metrics::UVFidelity> after;
+    std::size_t reverted = 0;
+    if (measured && measured->faces.size() == s.triangles.size()) {
+      for (int round = 0; round < 3 && !after; ++round) {
+        metrics::UVFidelity g = metrics::measure_uv_fidelity(atlas, s, fo);
+        std::vector<char> back(s.points.size(), 0);
+        bool any = false;
+        for (std::size_t t = 0; t < s.triangles.size(); ++t)
+          if (g.faces[t].max_error > fo.broken_texels && !(measured->faces[t].max_error > fo.broken_texels))
+            for (const Index v : s.triangles[t])
+              if (s.points[v] != unmoved.points[v]) back[v] = 1, any = true;
+        if (!any) {
+          after = std::move(g);
+          break;
+        }
+        for (std::size_t t = 0; t < s.triangles.size(); ++t)
+          for (int k = 0; k < 3; ++k)
+            if (back[s.triangles[t][k]]) s.uvs[t][k] = unmoved.uvs[t][k];
+        for (std::size_t v = 0; v < s.points.size(); ++v)
+          if (back[v]) s.points[v] = unmoved.points[v], ++reverted;
+      }
+    }
+    nlohmann::json& record = j["cut"]["onto_source"];
+    record["points_moved"] = moved - reverted;
+    if (reverted > 0) record["points_moved_back"] = reverted;
+    if (reverted == moved) {
+      s = std::move(unmoved);
+      return;
+    }
     VerifiedPart verified = save_verified(part);  // the unmoved surface
     part.result = {s.points, s.triangles};
-    nlohmann::json& record = j["cut"]["onto_source"];
-    record["points_moved"] = moved;
     if (verify_part(part, options.run_tetgen, tetgen_seconds)) {
-      measured = metrics::measure_uv_fidelity(atlas, s, fo);
+      measured = after ? std::move(*after) : metrics::measure_uv_fidelity(atlas, s, fo);
       return;
     }
     record["dropped"] = "not simulation ready (" + part.failures.front() + ")";
@@ -1300,6 +1428,8 @@ void transfer_part_uvs(Part& part, uv::TransferMode mode, const Mesh& tri, const
             if (auto bisected = bisect_uv_strays(part, atlas, s, *measured, fo, kBisectTolerance * options.uv_tolerance,
                                                  to.min_edge_length, options, tetgen_seconds, j["cut"]))
               measured = std::move(bisected);
+            if (auto mended = split_off_chart_faces(part, atlas, s, *measured, fo, voxel, options, tetgen_seconds, j["cut"]))
+              measured = std::move(mended);
             move_onto_source();
           }
         } catch (const std::invalid_argument& e) {

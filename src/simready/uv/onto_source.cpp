@@ -15,6 +15,7 @@ namespace simready::uv {
 std::size_t move_onto_source(const SourceAtlas& atlas, UVSurface& s, const metrics::UVFidelityOptions& fidelity,
                              const OntoSourceOptions& options) {
   const double reach = options.reach, min_offset = options.min_offset;
+  const double junction_reach = std::max(reach, options.junction_reach);
   auto& P = s.points;
   const auto& T = s.triangles;
   const std::size_t nv = P.size(), nt = T.size();
@@ -48,7 +49,8 @@ std::size_t move_onto_source(const SourceAtlas& atlas, UVSurface& s, const metri
       std::sort(charts.begin(), charts.end());
       charts.erase(std::unique(charts.begin(), charts.end()), charts.end());
       const Vec3& x = P[v];
-      if (atlas.locate(x, normals[v]).distance < min_offset) continue;
+      // A junction may lie on the source and still off the point where its charts meet.
+      if (charts.size() <= 2 && atlas.locate(x, normals[v]).distance < min_offset) continue;
       if (charts.size() == 1) {
         const Host h = atlas.locate(x, normals[v], charts[0]);
         if (h.found() && h.distance <= reach && atlas.normal(h.triangle).dot(normals[v]) > 0) {
@@ -57,7 +59,34 @@ std::size_t move_onto_source(const SourceAtlas& atlas, UVSurface& s, const metri
         }
         continue;
       }
-      if (charts.size() != 2) continue;
+      if (charts.size() > 2) {
+        // A junction: the source's points where all of its charts meet (a source vertex; the
+        // atlas welds its points, so the charts around it share its index).
+        near.clear();
+        edges.clear();
+        atlas.hosts_within(x, junction_reach, near);
+        for (Index t : near) {
+          const Index c = atlas.chart(t);
+          if (!std::binary_search(charts.begin(), charts.end(), c) || atlas.normal(t).dot(normals[v]) <= 0) continue;
+          for (Index p : atlas.triangles()[t]) edges.push_back({{p, p}, c});
+        }
+        std::sort(edges.begin(), edges.end());
+        edges.erase(std::unique(edges.begin(), edges.end()), edges.end());
+        double best = junction_reach * junction_reach;
+        for (std::size_t i = 0; i < edges.size();) {
+          std::size_t k = i;
+          while (k < edges.size() && edges[k].first == edges[i].first) ++k;
+          const Vec3& q = atlas.points()[edges[i].first.first];
+          if (k - i == charts.size())
+            if (const double d2 = (q - x).squaredNorm(); d2 <= best && d2 >= min_offset * min_offset) {
+              best = d2;
+              target[v] = q;
+              has_target[v] = 1;
+            }
+          i = k;
+        }
+        continue;
+      }
       // The source's seam edges between the two charts near x (the atlas welds its points, so a
       // shared edge has the same point indices on both sides).
       near.clear();

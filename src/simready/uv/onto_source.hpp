@@ -20,7 +20,10 @@ namespace simready::uv {
 struct OntoSourceOptions {
   /// Points farther than this from where they would go stay. Required (> 0).
   double reach = 0;
-  /// Points closer than this to the source stay.
+  /// Junctions (points where three or more charts meet) farther than this from the source's
+  /// point where those charts meet stay (under reach: reach).
+  double junction_reach = 0;
+  /// Points closer than this to the source (a junction: to the point where its charts meet) stay.
   double min_offset = 0;
   /// Where no point may go (the clearance of a neighbouring part). Empty: anywhere.
   std::function<bool(const Vec3&)> keep_out_of;
@@ -29,8 +32,10 @@ struct OntoSourceOptions {
 /// Moves points of \p s that lie off the source onto it. A point inside one chart goes to the
 /// closest point of that chart, a point on a seam between two charts to the closest point of the
 /// source's seam edges between them (where the source there faces the surface's side: within 90
-/// degrees, so not the far side of a thin sheet); junctions
-/// and points of faces without UVs or on created surface stay. One point at a time, a move is
+/// degrees, so not the far side of a thin sheet), a junction of three or more charts to the
+/// closest source point where all of them meet (a seam snapped or collapsed past a corner of a
+/// chart leaves the junction off it, and the faces there stretch across the chart's neighbours);
+/// points of faces without UVs or on created surface stay. One point at a time, a move is
 /// kept (whole, else halfway or a quarter of the way) only when the largest error at ten samples
 /// (as metrics::sample_error counts it) of the faces around the point goes down and no face's
 /// goes up, no face turns by more than 60 degrees (the remesh's limit), degenerates or gets an
