@@ -46,17 +46,16 @@ OffChartResult split_off_chart_corners(const SourceAtlas& atlas, UVSurface& s, c
     const Index X = s.chart[t];
     const Triangle f = T[t];
     const Vec3 face_normal = (P[f[1]] - P[f[0]]).cross(P[f[2]] - P[f[0]]).normalized();
+    // Per corner: in X, and clearly off X; the stray corner is the first off it.
     std::array<bool, 3> in_x;
-    for (int k = 0; k < 3; ++k) in_x[k] = in_chart(P[f[k]], normals[f[k]], X);
-    const int out = 3 - static_cast<int>(std::count(in_x.begin(), in_x.end(), true));
-    if (out == 0) continue;
-    // The stray corner (the first, with two or three out of X): clearly off X.
     int kb = -1;
-    for (int k = 0; k < 3 && kb < 0; ++k)
-      if (!in_x[k]) {
-        const Host h = atlas.locate(P[f[k]], normals[f[k]], X);
-        if (!h.found() || h.distance > atlas.locate(P[f[k]], normals[f[k]]).distance + options.stray_distance) kb = k;
-      }
+    for (int k = 0; k < 3; ++k) {
+      const Host h = atlas.locate(P[f[k]], normals[f[k]], X);
+      const double source = atlas.locate(P[f[k]], normals[f[k]]).distance;
+      in_x[k] = h.found() && atlas.chart(h.triangle) == X && h.distance <= source + options.tolerance;
+      if (!in_x[k] && kb < 0 && (!h.found() || h.distance > source + options.stray_distance)) kb = k;
+    }
+    const int out = 3 - static_cast<int>(std::count(in_x.begin(), in_x.end(), true));
     if (kb < 0) continue;
     const Vec3& c = P[f[kb]];
     near.clear();
@@ -130,12 +129,12 @@ OffChartResult split_off_chart_corners(const SourceAtlas& atlas, UVSurface& s, c
         const std::array<Vec2, 3> first_uv = uvs_in(first, chart_x), second_uv = uvs_in(second, chart_y);
         T[face] = first;
         s.uvs[face] = first_uv;
-        const Index created = s.created[face];
+        const char created = s.created[face];
         s.chart[face] = chart_x;
         T.push_back(second);
         s.uvs.push_back(second_uv);
         s.chart.push_back(chart_y);
-        s.created.push_back(static_cast<char>(created));
+        s.created.push_back(created);
         touched[face] = 1;
         touched.push_back(1);
         result.origin[face] = t;
