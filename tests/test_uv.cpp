@@ -119,8 +119,6 @@ FlatTarget flat_target(const uv::SourceAtlas& atlas, double x0, int columns) {
   return g;
 }
 
-/// A roof z = -|x| over x in [-1, 1], y in [0, 1] (a 90-degree ridge along y), 20 x 10 quads in
-/// one chart, its UVs the roof unfolded: u = 0.5 + x / 2, v = y.
 /// Appends triangle \p t of \p s's points to \p s in \p chart, its corners' UVs from that chart's
 /// map at their closest points (normal +z).
 void add_face_in_chart(uv::UVSurface& s, const uv::SourceAtlas& atlas, const Triangle& t, Index chart) {
@@ -132,6 +130,8 @@ void add_face_in_chart(uv::UVSurface& s, const uv::SourceAtlas& atlas, const Tri
   s.created.push_back(0);
 }
 
+/// A roof z = -|x| over x in [-1, 1], y in [0, 1] (a 90-degree ridge along y), 20 x 10 quads in
+/// one chart, its UVs the roof unfolded: u = 0.5 + x / 2, v = y.
 Mesh roof_with_one_chart() {
   Mesh roof;
   roof.part_names = {"roof"};
@@ -1256,10 +1256,9 @@ TEST(Slivers, NoTriangleIsMadeOverTheOtherChartWhereTheSourceSeamBendsAwayFromTh
   EXPECT_GT(changed, 0u);
 }
 
-TEST(OffChart, AFaceReachingAcrossASeamAtOneCornerIsCutAlongItAndAFaceInsideAnotherChartTakesIt) {
-  // A flat square [-1, 1]^2 in two charts, x < 0 (X) and x > 0 (Y), far apart in the atlas. A
-  // face of chart X has two corners in X (one on the seam) and one at x = 0.3 in Y, so its UVs
-  // there are X's map extended over the seam, as are the face's across its stray edge.
+/// A flat square [-1, 1]^2 in two charts, x < 0 and x > 0, a quarter of the atlas apart at their
+/// seam x = 0: u = (x + 1) / 4 on the left, 0.5 + x / 4 on the right, v = y / 2 + 0.5.
+Mesh square_in_two_charts() {
   Mesh square;
   square.part_names = {"square"};
   square.points = {{-1, -1, 0}, {0, -1, 0}, {1, -1, 0}, {-1, 1, 0}, {0, 1, 0}, {1, 1, 0}};
@@ -1268,7 +1267,14 @@ TEST(OffChart, AFaceReachingAcrossASeamAtOneCornerIsCutAlongItAndAFaceInsideAnot
   const Index left[4] = {0, 1, 4, 3}, right[4] = {1, 2, 5, 4}, left_uv[4] = {0, 1, 2, 3}, right_uv[4] = {4, 5, 6, 7};
   square.add_face(left, left_uv, 4, 0, kNone);
   square.add_face(right, right_uv, 4, 0, kNone);
-  const uv::SourceAtlas atlas(triangulate(square), {});
+  return square;
+}
+
+TEST(OffChart, AFaceReachingAcrossASeamAtOneCornerIsCutAlongItAndAFaceInsideAnotherChartTakesIt) {
+  // A flat square [-1, 1]^2 in two charts, x < 0 (X) and x > 0 (Y), far apart in the atlas. A
+  // face of chart X has two corners in X (one on the seam) and one at x = 0.3 in Y, so its UVs
+  // there are X's map extended over the seam, as are the face's across its stray edge.
+  const uv::SourceAtlas atlas(triangulate(square_in_two_charts()), {});
   ASSERT_EQ(atlas.num_charts(), 2u);
   const Index X = atlas.chart(atlas.locate(Vec3(-0.5, 0, 0)).triangle), Y = atlas.chart(atlas.locate(Vec3(0.5, 0, 0)).triangle);
   ASSERT_NE(X, Y);
@@ -1319,6 +1325,77 @@ TEST(OffChart, AFaceReachingAcrossASeamAtOneCornerIsCutAlongItAndAFaceInsideAnot
   // The seams now run along the split: the edge (m, on_seam) between the two halves.
   const auto seam = std::make_pair(std::min<Index>(6, on_seam), std::max<Index>(6, on_seam));
   EXPECT_NE(std::find(s.seam_edges.begin(), s.seam_edges.end(), seam), s.seam_edges.end());
+}
+
+TEST(OffChart, AFaceReachingAcrossASeamAtTwoCornersIsCutAlongItInTwoCalls) {
+  // The square of two charts, x < 0 (X) and x > 0 (Y). A face of chart X has one corner in X and
+  // two in Y; the faces across its edges from the corner in X are X's too, their third corners
+  // on the seam. The first call cuts the edge to the first stray corner where it crosses the
+  // seam (the face's other stray corner stays with the half in X), the second the other edge.
+  const uv::SourceAtlas atlas(triangulate(square_in_two_charts()), {});
+  const Index X = atlas.chart(atlas.locate(Vec3(-0.5, 0, 0)).triangle), Y = atlas.chart(atlas.locate(Vec3(0.5, 0, 0)).triangle);
+  ASSERT_NE(X, Y);
+  uv::UVSurface s;
+  s.points = {{-0.5, 0.2, 0}, {0.4, -0.4, 0}, {0.3, 0.3, 0}, {0, -0.9, 0}, {0, 0.9, 0}, {0.8, 0, 0}};
+  const Index q = 0, first_stray = 1, second_stray = 2;
+  auto add = [&](const Triangle& t, Index chart) { add_face_in_chart(s, atlas, t, chart); };
+  add({q, first_stray, second_stray}, X);  // in Y at two corners
+  add({first_stray, q, 3}, X);             // across the edge to the first stray corner
+  add({q, second_stray, 4}, X);            // across the edge to the second
+  add({second_stray, first_stray, 5}, Y);  // the stray corners' side of the seam
+  metrics::UVFidelityOptions fo;
+  fo.match_tolerance = 1e-3;
+  auto face_error = [&](std::size_t t) {
+    double e = 0;
+    const Triangle& f = s.triangles[t];
+    for (const double w0 : {0.1, 0.3, 0.6})
+      for (const double w1 : {0.1, 0.3}) {
+        const double w2 = 1 - w0 - w1;
+        e = std::max(e, metrics::sample_error(atlas, w0 * s.points[f[0]] + w1 * s.points[f[1]] + w2 * s.points[f[2]], Vec3::UnitZ(),
+                                              w0 * s.uvs[t][0] + w1 * s.uvs[t][1] + w2 * s.uvs[t][2], fo));
+      }
+    return e;
+  };
+  for (std::size_t t = 0; t < 3; ++t) EXPECT_GT(face_error(t), 50.0) << "face " << t;
+  uv::OffChartOptions oo;
+  oo.tolerance = 1e-3;
+  oo.stray_distance = 0.05;
+  // Only the face with two corners off its chart is a candidate: the faces across, one corner
+  // off theirs, would otherwise cut it from their side first.
+  const uv::OffChartResult first = uv::split_off_chart_corners(atlas, s, {1, 0, 0, 0}, oo);
+  EXPECT_EQ(first.faces, 2u);
+  ASSERT_EQ(s.triangles.size(), 6u);
+  ASSERT_EQ(s.points.size(), 7u);
+  // Where q -> first_stray crosses x = 0: 5/9 of the way, y = 0.2 - 0.6 * 5/9.
+  EXPECT_NEAR(s.points[6].x(), 0.0, 1e-6);
+  EXPECT_NEAR(s.points[6].y(), 0.2 - 0.6 * 5 / 9.0, 1e-6);
+  // Mended: the halves of the face across the cut edge. Still broken: the half in X, which keeps
+  // the second stray corner, and the face across the other edge (not a candidate).
+  std::size_t broken = 0;
+  for (std::size_t t = 0; t < s.triangles.size(); ++t) broken += face_error(t) > 4;
+  EXPECT_EQ(broken, 2u);
+  EXPECT_GT(face_error(0), 4.0);
+  EXPECT_GT(face_error(2), 4.0);
+  const uv::OffChartResult second = uv::split_off_chart_corners(atlas, s, std::vector<char>(s.triangles.size(), 1), oo);
+  EXPECT_EQ(second.faces, 2u);
+  ASSERT_EQ(s.triangles.size(), 8u);
+  ASSERT_EQ(s.points.size(), 8u);
+  EXPECT_NEAR(s.points[7].x(), 0.0, 1e-6);
+  EXPECT_NEAR(s.points[7].y(), 0.2625, 1e-6);  // 5/8 of the way from q to second_stray
+  for (std::size_t t = 0; t < s.triangles.size(); ++t) {
+    EXPECT_LT(face_error(t), 0.01) << "face " << t;
+    // Every face with a stray corner now lies in Y, every face with q in X.
+    const auto& f = s.triangles[t];
+    if (std::count(f.begin(), f.end(), q)) {
+      EXPECT_EQ(s.chart[t], X) << "face " << t;
+    }
+    if (std::count(f.begin(), f.end(), first_stray) || std::count(f.begin(), f.end(), second_stray)) {
+      EXPECT_EQ(s.chart[t], Y) << "face " << t;
+    }
+  }
+  // A third call finds nothing left to cut.
+  const uv::OffChartResult third = uv::split_off_chart_corners(atlas, s, std::vector<char>(s.triangles.size(), 1), oo);
+  EXPECT_EQ(third.faces + third.relabelled, 0u);
 }
 
 TEST(OntoSource, AJunctionOffThePointWhereItsChartsMeetMovesThere) {
@@ -1772,23 +1849,28 @@ TEST(UVTransfer, BendCutsAlongTheSpidersPrismLegLeaveAFractionOfItsFacesBroken) 
   EXPECT_LT(with, 0.5 * without);
 }
 
+/// One tooth (OBJ group) of sofa_teeth converted at defaults with its 512^2 texture.
+nlohmann::json convert_tooth(const std::string& path, const std::string& group, std::size_t faces, bool compare_uv_modes) {
+  const Mesh tooth = one_part(io::read_mesh(path), group);
+  EXPECT_EQ(tooth.num_faces(), faces);
+  pipeline::ConvertOptions o;
+  o.compare_uv_modes = compare_uv_modes;
+  o.texture = (fs::path(path).parent_path() / "sofa_teeth_color.png").string();  // its mtllib is not shipped
+  const auto result = pipeline::convert(tooth, o);
+  for (const auto& f : result.failures) ADD_FAILURE() << f;
+  EXPECT_TRUE(result.report["total"]["simulation_ready"].get<bool>());
+  EXPECT_EQ(result.report["parts"][0]["uv"]["source_sheets"].get<std::size_t>(), faces);
+  return result.report;
+}
+
 TEST(UVTransfer, ToothWhoseEveryTriangleIsItsOwnChartIsCutAlongEveryEdgeOfItsSource) {
   // One tooth of sofa_teeth: 472 triangles, each its own chart of half a texel at the texture's
   // 512^2 (a colour per face). Island labelling can give each output triangle one source
   // triangle's colour only; the cut splits the output along every source edge, so that each
   // output triangle lies over one source triangle.
   SIMREADY_REQUIRE_MODEL(path, "anatomical_uv/sofa_teeth.obj");
-  const Mesh tooth = one_part(io::read_mesh(path), "Group56");
-  ASSERT_EQ(tooth.num_faces(), 472u);
-  pipeline::ConvertOptions o;
-  o.compare_uv_modes = true;
-  o.texture = (fs::path(path).parent_path() / "sofa_teeth_color.png").string();  // its mtllib is not shipped
-  const auto result = pipeline::convert(tooth, o);
-  for (const auto& f : result.failures) ADD_FAILURE() << f;
-  const auto& r = result.report;
-  EXPECT_TRUE(r["total"]["simulation_ready"].get<bool>());
+  const nlohmann::json r = convert_tooth(path, "Group56", 472, true);
   const auto& part = r["parts"][0];
-  EXPECT_EQ(part["uv"]["source_sheets"].get<std::size_t>(), 472u);
   EXPECT_FALSE(part["uv"].contains("fallback"));
   const auto& t = transferred(r);
   // Measured: no broken face of 17555, p99 0.004 texel, max 0.14 (2 broken faces, max 196
@@ -1801,6 +1883,18 @@ TEST(UVTransfer, ToothWhoseEveryTriangleIsItsOwnChartIsCutAlongEveryEdgeOfItsSou
   EXPECT_GT(off_chart["split_faces"].get<std::size_t>(), 0u);
   EXPECT_LT(off_chart["broken_faces"]["after"].get<std::size_t>(), off_chart["broken_faces"]["before"].get<std::size_t>());
   EXPECT_GT(r["total"]["uv_comparison"]["island"]["transferred"]["broken_faces_percent"].get<double>(), 10.0);
+}
+
+TEST(UVTransfer, ToothFacesReachingOffTheirChartAtTwoCornersAreCutAlongTheSeam) {
+  // Another tooth, where a face of the cut lies in a neighbouring chart at two of its corners
+  // (where seams converge: every vertex of the source is a junction). Measured: no broken face
+  // of 15,860, max 0.15 texel (1 broken face, 50 texels, before such faces were cut).
+  SIMREADY_REQUIRE_MODEL(path, "anatomical_uv/sofa_teeth.obj");
+  const nlohmann::json r = convert_tooth(path, "Group44", 603, false);
+  const auto& t = transferred(r);
+  EXPECT_EQ(t["broken_faces"].get<std::size_t>(), 0u);
+  EXPECT_LT(t["texels"]["max"].get<double>(), 2.0);
+  EXPECT_GT(r["parts"][0]["uv"]["cut"]["off_chart"]["split_faces"].get<std::size_t>(), 0u);
 }
 
 TEST(UVTransfer, ContactFacesTheDisjointCutMadeAreCreatedSurfaceEvenNearTheSource) {

@@ -41,125 +41,134 @@ OffChartResult split_off_chart_corners(const SourceAtlas& atlas, UVSurface& s, c
   std::vector<char> touched(nt, 0);
   result.origin.assign(nt, kNone);
   std::vector<Index> near;
-  for (Index t = 0; t < nt; ++t) {
-    if (!candidates[t] || touched[t] || !usable(t)) continue;
-    const Index X = s.chart[t];
-    const Triangle f = T[t];
-    const Vec3 face_normal = (P[f[1]] - P[f[0]]).cross(P[f[2]] - P[f[0]]).normalized();
-    // Per corner: in X, and clearly off X; the stray corner is the first off it.
-    std::array<bool, 3> in_x;
-    int kb = -1;
-    for (int k = 0; k < 3; ++k) {
-      const Host h = atlas.locate(P[f[k]], normals[f[k]], X);
-      const double source = atlas.locate(P[f[k]], normals[f[k]]).distance;
-      in_x[k] = h.found() && atlas.chart(h.triangle) == X && h.distance <= source + options.tolerance;
-      if (!in_x[k] && kb < 0 && (!h.found() || h.distance > source + options.stray_distance)) kb = k;
-    }
-    const int out = 3 - static_cast<int>(std::count(in_x.begin(), in_x.end(), true));
-    if (kb < 0) continue;
-    const Vec3& c = P[f[kb]];
-    near.clear();
-    atlas.hosts_within(c, atlas.locate(c, normals[f[kb]]).distance + options.tolerance, near);
-    std::vector<Index> charts;
-    for (Index h : near)
-      if (atlas.chart(h) != kNone && atlas.chart(h) != X) charts.push_back(atlas.chart(h));
-    std::sort(charts.begin(), charts.end());
-    charts.erase(std::unique(charts.begin(), charts.end()), charts.end());
-    for (const Index Y : charts) {
-      if (!in_chart(c, normals[f[kb]], Y)) continue;
-      const int ka = (kb + 1) % 3, kc = (kb + 2) % 3;
-      const bool a_in_y = in_chart(P[f[ka]], normals[f[ka]], Y), b_in_y = in_chart(P[f[kc]], normals[f[kc]], Y);
-      if (a_in_y && b_in_y) {  // the whole face lies in Y
-        s.chart[t] = Y;
-        for (int k = 0; k < 3; ++k) s.uvs[t][k] = chart_uv(P[f[k]], normals[f[k]], Y);
-        touched[t] = 1;
-        result.origin[t] = t;
-        ++result.relabelled;
+  // Faces with one corner off their chart first: a face with two, cut first, would take the
+  // edge a neighbour's one-corner cut needs and leave its own q side for a later call.
+  std::vector<char> two_off(nt, 0);  // pass 0's finding, for pass 1
+  for (int pass = 0; pass < 2; ++pass) {
+    for (Index t = 0; t < nt; ++t) {
+      if (!candidates[t] || touched[t] || !usable(t) || (pass == 1 && !two_off[t])) continue;
+      const Index X = s.chart[t];
+      const Triangle f = T[t];
+      const Vec3 face_normal = (P[f[1]] - P[f[0]]).cross(P[f[2]] - P[f[0]]).normalized();
+      // Per corner: in X, and clearly off X; the stray corner is the first off it.
+      std::array<bool, 3> in_x;
+      int kb = -1;
+      for (int k = 0; k < 3; ++k) {
+        const Host h = atlas.locate(P[f[k]], normals[f[k]], X);
+        const double source = atlas.locate(P[f[k]], normals[f[k]]).distance;
+        in_x[k] = h.found() && atlas.chart(h.triangle) == X && h.distance <= source + options.tolerance;
+        if (!in_x[k] && kb < 0 && (!h.found() || h.distance > source + options.stray_distance)) kb = k;
+      }
+      const int out = 3 - static_cast<int>(std::count(in_x.begin(), in_x.end(), true));
+      if (kb < 0) continue;
+      two_off[t] = out == 2;
+      const Vec3& c = P[f[kb]];
+      near.clear();
+      atlas.hosts_within(c, atlas.locate(c, normals[f[kb]]).distance + options.tolerance, near);
+      std::vector<Index> charts;
+      for (Index h : near)
+        if (atlas.chart(h) != kNone && atlas.chart(h) != X) charts.push_back(atlas.chart(h));
+      std::sort(charts.begin(), charts.end());
+      charts.erase(std::unique(charts.begin(), charts.end()), charts.end());
+      for (const Index Y : charts) {
+        if (!in_chart(c, normals[f[kb]], Y)) continue;
+        const int ka = (kb + 1) % 3, kc = (kb + 2) % 3;
+        const bool a_in_y = in_chart(P[f[ka]], normals[f[ka]], Y), b_in_y = in_chart(P[f[kc]], normals[f[kc]], Y);
+        if (a_in_y && b_in_y) {  // the whole face lies in Y
+          s.chart[t] = Y;
+          for (int k = 0; k < 3; ++k) s.uvs[t][k] = chart_uv(P[f[k]], normals[f[k]], Y);
+          touched[t] = 1;
+          result.origin[t] = t;
+          ++result.relabelled;
+          break;
+        }
+        if (a_in_y == b_in_y || (pass == 0 && out == 2)) continue;
+        // q: the corner in X only; the edge from it to the stray corner leaves X somewhere. With
+        // two corners off X the other one lies in Y: the half on q's side keeps one of them, and
+        // the next round cuts it (a stray corner, the other two in X and on the seam).
+        const int kq = a_in_y ? kc : ka;
+        if (!in_x[kq] || out > 2) continue;
+        const Index q = f[kq], stray = f[kb];
+        const auto& sides = edges.at(key(q, stray));
+        const auto [u, ku] = sides[0].first == t ? sides[1] : sides[0];
+        if (u == kNone || touched[u]) continue;
+        // Where the edge crosses the seam: the points as close to X as to Y (the seam's own
+        // projection, not the tolerance's edge).
+        auto nearer_x = [&](const Vec3& x) {
+          const Host hx = atlas.locate(x, face_normal, X), hy = atlas.locate(x, face_normal, Y);
+          return hx.found() && (!hy.found() || hx.distance <= hy.distance);
+        };
+        if (!nearer_x(P[q]) || nearer_x(P[stray])) continue;
+        double inside = 0, outside = 1;
+        for (int i = 0; i < 40; ++i) {
+          const double mid = 0.5 * (inside + outside);
+          (nearer_x(P[q] + mid * (P[stray] - P[q])) ? inside : outside) = mid;
+        }
+        const double at = 0.5 * (inside + outside);
+        if (at < options.min_edge_fraction || at > 1 - options.min_edge_fraction) continue;
+        const Vec3 m = P[q] + at * (P[stray] - P[q]);
+        if (!in_chart(m, face_normal, X) || !in_chart(m, face_normal, Y)) continue;
+        const Index mi = static_cast<Index>(P.size());
+        P.push_back(m);
+        // Face (x, y, z) with the split edge x-y at corner k: (x, m, z) and (m, y, z).
+        auto split_face = [&](Index face, int k, Index chart_x, Index chart_y) {
+          const Triangle old = T[face];
+          const std::array<Vec2, 3> old_uv = s.uvs[face];
+          Triangle first = old, second = old;
+          first[(k + 1) % 3] = mi;
+          second[k] = mi;
+          auto uvs_in = [&](const Triangle& g, Index chart) {
+            std::array<Vec2, 3> uv;
+            for (int i = 0; i < 3; ++i) {
+              const Index v = g[i];
+              const int was = static_cast<int>(std::find(old.begin(), old.end(), v) - old.begin());
+              if (was < 3 && (chart == s.chart[face] || chart == kNone)) {
+                uv[i] = old_uv[was];
+              } else if (chart != kNone) {
+                uv[i] = chart_uv(P[v], v == mi ? face_normal : normals[v], chart);
+              } else {  // the new point of a face without a chart: along the edge
+                const Index x = old[k], y = old[(k + 1) % 3];
+                const double w = (P[mi] - P[x]).norm() / std::max((P[y] - P[x]).norm(), 1e-300);
+                uv[i] = (1 - w) * old_uv[k] + w * old_uv[(k + 1) % 3];
+              }
+            }
+            return uv;
+          };
+          const std::array<Vec2, 3> first_uv = uvs_in(first, chart_x), second_uv = uvs_in(second, chart_y);
+          T[face] = first;
+          s.uvs[face] = first_uv;
+          const char created = s.created[face];
+          s.chart[face] = chart_x;
+          T.push_back(second);
+          s.uvs.push_back(second_uv);
+          s.chart.push_back(chart_y);
+          s.created.push_back(created);
+          touched[face] = 1;
+          touched.push_back(1);
+          result.origin[face] = t;
+          result.origin.push_back(t);
+        };
+        // In t the edge runs q -> stray or stray -> q.
+        const int kt = sides[0].first == t ? sides[0].second : sides[1].second;
+        const bool from_q = T[t][kt] == q;
+        split_face(t, kt, from_q ? X : Y, from_q ? Y : X);
+        const Index cu = s.chart[u];
+        if (usable(u) && cu == X) {
+          // The face across reaches the stray corner from X too: its half there takes Y when
+          // its third corner lies in Y as well.
+          const Index w = T[u][(ku + 2) % 3];
+          const bool w_in_y = in_chart(P[w], normals[w], Y);
+          const bool starts_at_stray = T[u][ku] == stray;
+          split_face(u, ku, starts_at_stray && w_in_y ? Y : X, !starts_at_stray && w_in_y ? Y : X);
+        } else if (usable(u)) {
+          split_face(u, ku, cu, cu);
+        } else {
+          split_face(u, ku, kNone, kNone);
+          s.chart[u] = s.chart.back() = cu;
+        }
+        result.faces += 2;
         break;
       }
-      if (out != 1 || a_in_y == b_in_y) continue;
-      // q: the corner in X only; the edge from it to the stray corner leaves X somewhere.
-      const int kq = a_in_y ? kc : ka;
-      const Index q = f[kq], stray = f[kb];
-      const auto& sides = edges.at(key(q, stray));
-      const auto [u, ku] = sides[0].first == t ? sides[1] : sides[0];
-      if (u == kNone || touched[u]) continue;
-      // Where the edge crosses the seam: the points as close to X as to Y (the seam's own
-      // projection, not the tolerance's edge).
-      auto nearer_x = [&](const Vec3& x) {
-        const Host hx = atlas.locate(x, face_normal, X), hy = atlas.locate(x, face_normal, Y);
-        return hx.found() && (!hy.found() || hx.distance <= hy.distance);
-      };
-      if (!nearer_x(P[q]) || nearer_x(P[stray])) continue;
-      double inside = 0, outside = 1;
-      for (int i = 0; i < 40; ++i) {
-        const double mid = 0.5 * (inside + outside);
-        (nearer_x(P[q] + mid * (P[stray] - P[q])) ? inside : outside) = mid;
-      }
-      const double at = 0.5 * (inside + outside);
-      if (at < options.min_edge_fraction || at > 1 - options.min_edge_fraction) continue;
-      const Vec3 m = P[q] + at * (P[stray] - P[q]);
-      if (!in_chart(m, face_normal, X) || !in_chart(m, face_normal, Y)) continue;
-      const Index mi = static_cast<Index>(P.size());
-      P.push_back(m);
-      // Face (x, y, z) with the split edge x-y at corner k: (x, m, z) and (m, y, z).
-      auto split_face = [&](Index face, int k, Index chart_x, Index chart_y) {
-        const Triangle old = T[face];
-        const std::array<Vec2, 3> old_uv = s.uvs[face];
-        Triangle first = old, second = old;
-        first[(k + 1) % 3] = mi;
-        second[k] = mi;
-        auto uvs_in = [&](const Triangle& g, Index chart) {
-          std::array<Vec2, 3> uv;
-          for (int i = 0; i < 3; ++i) {
-            const Index v = g[i];
-            const int was = static_cast<int>(std::find(old.begin(), old.end(), v) - old.begin());
-            if (was < 3 && (chart == s.chart[face] || chart == kNone)) {
-              uv[i] = old_uv[was];
-            } else if (chart != kNone) {
-              uv[i] = chart_uv(P[v], v == mi ? face_normal : normals[v], chart);
-            } else {  // the new point of a face without a chart: along the edge
-              const Index x = old[k], y = old[(k + 1) % 3];
-              const double w = (P[mi] - P[x]).norm() / std::max((P[y] - P[x]).norm(), 1e-300);
-              uv[i] = (1 - w) * old_uv[k] + w * old_uv[(k + 1) % 3];
-            }
-          }
-          return uv;
-        };
-        const std::array<Vec2, 3> first_uv = uvs_in(first, chart_x), second_uv = uvs_in(second, chart_y);
-        T[face] = first;
-        s.uvs[face] = first_uv;
-        const char created = s.created[face];
-        s.chart[face] = chart_x;
-        T.push_back(second);
-        s.uvs.push_back(second_uv);
-        s.chart.push_back(chart_y);
-        s.created.push_back(created);
-        touched[face] = 1;
-        touched.push_back(1);
-        result.origin[face] = t;
-        result.origin.push_back(t);
-      };
-      // In t the edge runs q -> stray or stray -> q.
-      const int kt = sides[0].first == t ? sides[0].second : sides[1].second;
-      const bool from_q = T[t][kt] == q;
-      split_face(t, kt, from_q ? X : Y, from_q ? Y : X);
-      const Index cu = s.chart[u];
-      if (usable(u) && cu == X) {
-        // The face across reaches the stray corner from X too: its half there takes Y when
-        // its third corner lies in Y as well.
-        const Index w = T[u][(ku + 2) % 3];
-        const bool w_in_y = in_chart(P[w], normals[w], Y);
-        const bool starts_at_stray = T[u][ku] == stray;
-        split_face(u, ku, starts_at_stray && w_in_y ? Y : X, !starts_at_stray && w_in_y ? Y : X);
-      } else if (usable(u)) {
-        split_face(u, ku, cu, cu);
-      } else {
-        split_face(u, ku, kNone, kNone);
-        s.chart[u] = s.chart.back() = cu;
-      }
-      result.faces += 2;
-      break;
     }
   }
   if (result.faces + result.relabelled > 0) {

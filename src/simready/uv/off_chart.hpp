@@ -1,4 +1,4 @@
-// Faces of a cut surface that reach off their chart at one corner.
+// Faces of a cut surface that reach off their chart at one corner (or two).
 //
 // Where seams converge (a source whose charts are single triangles, sofa_teeth, has a junction at
 // every vertex), the cut's snaps and the remesh's seam collapses can leave a seam point on a
@@ -37,17 +37,19 @@ struct OffChartResult {
   std::vector<Index> origin;
 };
 
-/// Splits the faces of \p s flagged in \p candidates whose one corner lies off the face's chart
-/// X while the other two lie in it: when one of those two and the stray corner lie in a chart Y
-/// (the far side of X's seam), the edge from the stray corner to the other one is split where
-/// it crosses the seam (the point as near X as Y, by bisection along the edge; kept when it lies
-/// in both within the tolerance and not within min_edge_fraction of an end), the half with the
-/// stray corner takes Y and the UVs
-/// of Y's map, the other keeps X; the face across that edge is split at the same point and
-/// keeps its chart, its new corner taking its chart's UV there. A stray face wholly inside
-/// another chart takes that chart instead. Positions do not change (the new points lie on the
-/// edges), so neither do the surface's intersections, distance or volume; seam_edges are
-/// rebuilt. Faces without UVs, on created surface or next to a face already changed stay.
+/// Splits the faces of \p s flagged in \p candidates that reach off their chart X at a corner: when
+/// a corner lies clearly off X (the stray corner) and it and one other corner lie in a chart Y (the
+/// far side of X's seam) while the third corner q lies in X and not in Y, the edge from q to the
+/// stray corner is split where it crosses the seam (the point as near X as Y, by bisection along
+/// the edge; kept when it lies in both within the tolerance and not within min_edge_fraction of an
+/// end), the half with the stray corner takes Y and the UVs of Y's map, the other keeps X; the face
+/// across that edge is split at the same point and keeps its chart, its new corner taking its
+/// chart's UV there. A stray face wholly inside another chart takes that chart instead. Positions
+/// do not change (the new points lie on the edges), so neither do the surface's intersections,
+/// distance or volume; seam_edges are rebuilt. With two corners off X (the second one in Y) the
+/// half on q's side keeps the second one off X, with the split point on the seam: called again, it
+/// is cut the same way. Faces without UVs, on created surface or next to a face already changed
+/// stay.
 /// \pre s is a closed cut surface (two faces per edge, chart per face), \p atlas the one that cut it,
 ///      candidates.size() == s.triangles.size()
 OffChartResult split_off_chart_corners(const SourceAtlas& atlas, UVSurface& s, const std::vector<char>& candidates,
