@@ -1270,6 +1270,22 @@ Mesh square_in_two_charts() {
   return square;
 }
 
+/// The worst UV error (texels, at 1024^2) of face t of a flat surface in the plane z = 0 over
+/// six interior points, as the figures judge a sample (match tolerance 1e-3).
+double flat_face_error(const uv::SourceAtlas& atlas, const uv::UVSurface& s, std::size_t t) {
+  metrics::UVFidelityOptions fo;
+  fo.match_tolerance = 1e-3;
+  double e = 0;
+  const Triangle& f = s.triangles[t];
+  for (const double w0 : {0.1, 0.3, 0.6})
+    for (const double w1 : {0.1, 0.3}) {
+      const double w2 = 1 - w0 - w1;
+      e = std::max(e, metrics::sample_error(atlas, w0 * s.points[f[0]] + w1 * s.points[f[1]] + w2 * s.points[f[2]], Vec3::UnitZ(),
+                                            w0 * s.uvs[t][0] + w1 * s.uvs[t][1] + w2 * s.uvs[t][2], fo));
+    }
+  return e;
+}
+
 TEST(OffChart, AFaceReachingAcrossASeamAtOneCornerIsCutAlongItAndAFaceInsideAnotherChartTakesIt) {
   // A flat square [-1, 1]^2 in two charts, x < 0 (X) and x > 0 (Y), far apart in the atlas. A
   // face of chart X has two corners in X (one on the seam) and one at x = 0.3 in Y, so its UVs
@@ -1286,19 +1302,7 @@ TEST(OffChart, AFaceReachingAcrossASeamAtOneCornerIsCutAlongItAndAFaceInsideAnot
   add({stray, q, 3}, X);         // across the stray edge
   add({stray, 5, 4}, X);         // wholly in Y, labelled X
   add({on_seam, stray, 4}, Y);   // the stray corner's side of the seam (a neighbour of the others)
-  metrics::UVFidelityOptions fo;
-  fo.match_tolerance = 1e-3;
-  auto face_error = [&](std::size_t t) {
-    double e = 0;
-    const Triangle& f = s.triangles[t];
-    for (const double w0 : {0.1, 0.3, 0.6})
-      for (const double w1 : {0.1, 0.3}) {
-        const double w2 = 1 - w0 - w1;
-        e = std::max(e, metrics::sample_error(atlas, w0 * s.points[f[0]] + w1 * s.points[f[1]] + w2 * s.points[f[2]], Vec3::UnitZ(),
-                                              w0 * s.uvs[t][0] + w1 * s.uvs[t][1] + w2 * s.uvs[t][2], fo));
-      }
-    return e;
-  };
+  auto face_error = [&](std::size_t t) { return flat_face_error(atlas, s, t); };
   EXPECT_GT(face_error(0), 50.0);
   EXPECT_GT(face_error(2), 50.0);
   uv::OffChartOptions oo;
@@ -1343,19 +1347,7 @@ TEST(OffChart, AFaceReachingAcrossASeamAtTwoCornersIsCutAlongItInTwoCalls) {
   add({first_stray, q, 3}, X);             // across the edge to the first stray corner
   add({q, second_stray, 4}, X);            // across the edge to the second
   add({second_stray, first_stray, 5}, Y);  // the stray corners' side of the seam
-  metrics::UVFidelityOptions fo;
-  fo.match_tolerance = 1e-3;
-  auto face_error = [&](std::size_t t) {
-    double e = 0;
-    const Triangle& f = s.triangles[t];
-    for (const double w0 : {0.1, 0.3, 0.6})
-      for (const double w1 : {0.1, 0.3}) {
-        const double w2 = 1 - w0 - w1;
-        e = std::max(e, metrics::sample_error(atlas, w0 * s.points[f[0]] + w1 * s.points[f[1]] + w2 * s.points[f[2]], Vec3::UnitZ(),
-                                              w0 * s.uvs[t][0] + w1 * s.uvs[t][1] + w2 * s.uvs[t][2], fo));
-      }
-    return e;
-  };
+  auto face_error = [&](std::size_t t) { return flat_face_error(atlas, s, t); };
   for (std::size_t t = 0; t < 3; ++t) EXPECT_GT(face_error(t), 50.0) << "face " << t;
   uv::OffChartOptions oo;
   oo.tolerance = 1e-3;
