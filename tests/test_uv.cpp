@@ -1390,6 +1390,47 @@ TEST(OffChart, AFaceReachingAcrossASeamAtTwoCornersIsCutAlongItInTwoCalls) {
   EXPECT_EQ(third.faces + third.relabelled, 0u);
 }
 
+TEST(OffChart, AFaceKnownBrokenIsCutWhereACornerLiesOffItsChartByLessThanTheStrayDistance) {
+  // The square of two charts, x < 0 (X) and x > 0 (Y). A face of chart X reaches 0.04 into Y at
+  // one corner, under the stray distance (0.05): flagged as one of the faces at seam points,
+  // most of which are right, it stays; flagged as known broken (its UVs there are X's map
+  // extended, a quarter of the atlas off), it is cut along the seam.
+  const uv::SourceAtlas atlas(triangulate(square_in_two_charts()), {});
+  const Index X = atlas.chart(atlas.locate(Vec3(-0.5, 0, 0)).triangle), Y = atlas.chart(atlas.locate(Vec3(0.5, 0, 0)).triangle);
+  ASSERT_NE(X, Y);
+  uv::UVSurface s;
+  s.points = {{-0.5, 0.2, 0}, {0.04, 0.3, 0}, {0, 0.8, 0}, {0, -0.6, 0}, {0.2, 0.9, 0}};
+  const Index q = 0, stray = 1, on_seam = 2;
+  auto add = [&](const Triangle& t, Index chart) { add_face_in_chart(s, atlas, t, chart); };
+  add({q, stray, on_seam}, X);  // 0.04 into Y at one corner
+  add({stray, q, 3}, X);        // across the stray edge
+  add({on_seam, stray, 4}, Y);  // the stray corner's side of the seam
+  auto face_error = [&](std::size_t t) { return flat_face_error(atlas, s, t); };
+  auto y_uv = [&](Index p) { return atlas.uv_at(atlas.locate(s.points[p], Vec3::UnitZ(), Y)); };
+  EXPECT_GT((s.uvs[0][1] - y_uv(stray)).norm(), 0.25);  // X's UV at its closest point: 266 texels at 1024^2
+  uv::OffChartOptions oo;
+  oo.tolerance = 1e-3;
+  oo.stray_distance = 0.05;
+  const uv::OffChartResult at_a_seam = uv::split_off_chart_corners(atlas, s, {1, 1, 1}, oo);
+  EXPECT_EQ(at_a_seam.faces + at_a_seam.relabelled, 0u);
+  ASSERT_EQ(s.triangles.size(), 3u);
+  const uv::OffChartResult broken = uv::split_off_chart_corners(atlas, s, {uv::kBrokenCandidate, 1, 1}, oo);
+  EXPECT_EQ(broken.faces, 2u);
+  ASSERT_EQ(s.triangles.size(), 5u);
+  ASSERT_EQ(s.points.size(), 6u);
+  // Where q -> stray crosses x = 0: 0.5 / 0.54 of the way.
+  EXPECT_NEAR(s.points[5].x(), 0.0, 1e-6);
+  EXPECT_NEAR(s.points[5].y(), 0.2 + 0.1 * 0.5 / 0.54, 1e-6);
+  for (std::size_t t = 0; t < s.triangles.size(); ++t) {
+    EXPECT_LT(face_error(t), 0.01) << "face " << t;
+    const auto& f = s.triangles[t];
+    if (const auto at = std::find(f.begin(), f.end(), stray); at != f.end()) {
+      EXPECT_EQ(s.chart[t], Y) << "face " << t;
+      EXPECT_LT((s.uvs[t][at - f.begin()] - y_uv(stray)).norm(), 1e-9) << "face " << t;
+    }
+  }
+}
+
 TEST(OntoSource, AJunctionOffThePointWhereItsChartsMeetMovesThere) {
   // A flat square fan of four triangles around the origin, each its own chart in its own corner
   // of the atlas: four seams meet at the origin. The target is the same fan with its junction
@@ -1883,6 +1924,19 @@ TEST(UVTransfer, ToothFacesReachingOffTheirChartAtTwoCornersAreCutAlongTheSeam) 
   // of 15,860, max 0.15 texel (1 broken face, 50 texels, before such faces were cut).
   SIMREADY_REQUIRE_MODEL(path, "anatomical_uv/sofa_teeth.obj");
   const nlohmann::json r = convert_tooth(path, "Group44", 603, false);
+  const auto& t = transferred(r);
+  EXPECT_EQ(t["broken_faces"].get<std::size_t>(), 0u);
+  EXPECT_LT(t["texels"]["max"].get<double>(), 2.0);
+  EXPECT_GT(r["parts"][0]["uv"]["cut"]["off_chart"]["split_faces"].get<std::size_t>(), 0u);
+}
+
+TEST(UVTransfer, ToothFaceKnownBrokenWithCornersJustOffItsChartIsCutAlongTheSeam) {
+  // A third tooth, where a face of the cut reaches over a seam at two corners by less than the
+  // stray distance (0.19 and 0.296 voxel), too little to tell from the faces at seam points that
+  // are right, but the face is broken (43 texels): as a known broken face it is cut. Measured: no
+  // broken face of 20,974, max 0.39 texel (1 broken face, 43 texels, before).
+  SIMREADY_REQUIRE_MODEL(path, "anatomical_uv/sofa_teeth.obj");
+  const nlohmann::json r = convert_tooth(path, "Group45", 603, false);
   const auto& t = transferred(r);
   EXPECT_EQ(t["broken_faces"].get<std::size_t>(), 0u);
   EXPECT_LT(t["texels"]["max"].get<double>(), 2.0);

@@ -1063,7 +1063,9 @@ std::optional<metrics::UVFidelity> split_off_chart_faces(Part& part, const uv::S
     std::size_t count = 0;
     for (std::size_t t = 0; t < next.triangles.size(); ++t) {
       const Triangle& f = next.triangles[t];
-      count += candidate[t] = !next.created[t] && (g.faces[t].max_error > fo.broken_texels || on_seam[f[0]] || on_seam[f[1]] || on_seam[f[2]]);
+      const bool broken = g.faces[t].max_error > fo.broken_texels;
+      candidate[t] = next.created[t] ? 0 : broken ? uv::kBrokenCandidate : (on_seam[f[0]] || on_seam[f[1]] || on_seam[f[2]]);
+      count += candidate[t] != 0;
     }
     if (rounds == 0) candidates = count;
     if (count == 0) break;

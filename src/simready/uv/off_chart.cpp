@@ -50,14 +50,16 @@ OffChartResult split_off_chart_corners(const SourceAtlas& atlas, UVSurface& s, c
       const Index X = s.chart[t];
       const Triangle f = T[t];
       const Vec3 face_normal = (P[f[1]] - P[f[0]]).cross(P[f[2]] - P[f[0]]).normalized();
-      // Per corner: in X, and clearly off X; the stray corner is the first off it.
+      // Per corner: in X, and clearly off X (off it at all, for a face known broken); the stray
+      // corner is the first off it.
+      const double stray_distance = candidates[t] == kBrokenCandidate ? options.tolerance : options.stray_distance;
       std::array<bool, 3> in_x;
       int kb = -1;
       for (int k = 0; k < 3; ++k) {
         const Host h = atlas.locate(P[f[k]], normals[f[k]], X);
         const double source = atlas.locate(P[f[k]], normals[f[k]]).distance;
         in_x[k] = h.found() && atlas.chart(h.triangle) == X && h.distance <= source + options.tolerance;
-        if (!in_x[k] && kb < 0 && (!h.found() || h.distance > source + options.stray_distance)) kb = k;
+        if (!in_x[k] && kb < 0 && (!h.found() || h.distance > source + stray_distance)) kb = k;
       }
       const int out = 3 - static_cast<int>(std::count(in_x.begin(), in_x.end(), true));
       if (kb < 0) continue;

@@ -22,8 +22,8 @@ struct OffChartOptions {
   /// the source's closest point. Required (> 0); about a twentieth of a voxel.
   double tolerance = 0;
   /// A corner strays off a chart when the chart's closest point is this much farther than the
-  /// source's (> tolerance; corners between the two leave their face alone). About a quarter
-  /// of a voxel.
+  /// source's (> tolerance; corners between the two leave their face alone, unless the face is
+  /// known broken: kBrokenCandidate). About a quarter of a voxel.
   double stray_distance = 0;
   /// Splits closer than this fraction of the edge to one of its ends are not made (a sliver).
   double min_edge_fraction = 0.05;
@@ -36,6 +36,13 @@ struct OffChartResult {
   /// index for a relabelled face or a split one's first half; kNone: as it was).
   std::vector<Index> origin;
 };
+
+/// candidates[t] for a face known broken (its measured UVs miss the source's): a corner of it
+/// off its chart by more than the tolerance counts as stray. Other candidates are flagged 1:
+/// the faces at seam points, most of which are right, whose corners count as stray only
+/// beyond stray_distance. (sofa_teeth: a face of one tooth, 43 texels off, with one corner 0.19
+/// and one 0.296 voxel off its chart, neither beyond stray_distance.)
+constexpr char kBrokenCandidate = 2;
 
 /// Splits the faces of \p s flagged in \p candidates that reach off their chart X at a corner: when
 /// a corner lies clearly off X (the stray corner) and it and one other corner lie in a chart Y (the
