@@ -1390,6 +1390,50 @@ TEST(OffChart, AFaceReachingAcrossASeamAtTwoCornersIsCutAlongItInTwoCalls) {
   EXPECT_EQ(third.faces + third.relabelled, 0u);
 }
 
+TEST(OffChart, AFaceWhoseCornerTheSeamCutsOffIsCutAlongBothEdges) {
+  // The square of two charts, x < 0 (X) and x > 0 (Y). A face of chart X has two corners inside
+  // X (neither on the seam) and one in Y: the seam crosses both edges to that corner. Both are
+  // cut, and the corner's triangle takes Y; the faces across those edges, X's too with their
+  // third corners on the seam, are split there, their halves at the stray corner taking Y.
+  const uv::SourceAtlas atlas(triangulate(square_in_two_charts()), {});
+  const Index X = atlas.chart(atlas.locate(Vec3(-0.5, 0, 0)).triangle), Y = atlas.chart(atlas.locate(Vec3(0.5, 0, 0)).triangle);
+  ASSERT_NE(X, Y);
+  uv::UVSurface s;
+  s.points = {{-0.5, 0.6, 0}, {-0.4, -0.5, 0}, {0.3, 0.1, 0}, {0, 0.9, 0}, {0, -0.9, 0}, {-0.9, 0, 0}};
+  const Index q1 = 0, q2 = 1, stray = 2;
+  auto add = [&](const Triangle& t, Index chart) { add_face_in_chart(s, atlas, t, chart); };
+  add({q1, q2, stray}, X);  // the stray corner across the seam
+  add({stray, q1, 3}, X);   // across the edge q1 - stray
+  add({q2, stray, 4}, X);   // across the edge q2 - stray
+  add({q2, q1, 5}, X);      // across the edge inside X
+  auto face_error = [&](std::size_t t) { return flat_face_error(atlas, s, t); };
+  for (std::size_t t = 0; t < 3; ++t) EXPECT_GT(face_error(t), 50.0) << "face " << t;
+  uv::OffChartOptions oo;
+  oo.tolerance = 1e-3;
+  oo.stray_distance = 0.05;
+  const uv::OffChartResult r = uv::split_off_chart_corners(atlas, s, {1, 0, 0, 0}, oo);
+  EXPECT_EQ(r.faces, 4u);
+  ASSERT_EQ(s.triangles.size(), 8u);
+  ASSERT_EQ(s.points.size(), 8u);
+  // Where q1 -> stray crosses x = 0 (5/8 of the way), then q2 -> stray (4/7 of the way).
+  EXPECT_NEAR(s.points[6].x(), 0.0, 1e-6);
+  EXPECT_NEAR(s.points[6].y(), 0.6 - 0.5 * 5 / 8.0, 1e-6);
+  EXPECT_NEAR(s.points[7].x(), 0.0, 1e-6);
+  EXPECT_NEAR(s.points[7].y(), -0.5 + 0.6 * 4 / 7.0, 1e-6);
+  for (std::size_t t = 0; t < s.triangles.size(); ++t) {
+    EXPECT_LT(face_error(t), 0.01) << "face " << t;
+    const auto& f = s.triangles[t];
+    if (std::count(f.begin(), f.end(), stray)) {
+      EXPECT_EQ(s.chart[t], Y) << "face " << t;
+    }
+    if (std::count(f.begin(), f.end(), q1) || std::count(f.begin(), f.end(), q2)) {
+      EXPECT_EQ(s.chart[t], X) << "face " << t;
+    }
+  }
+  const uv::OffChartResult again = uv::split_off_chart_corners(atlas, s, std::vector<char>(s.triangles.size(), 1), oo);
+  EXPECT_EQ(again.faces + again.relabelled, 0u);
+}
+
 TEST(OffChart, AFaceKnownBrokenIsCutWhereACornerLiesOffItsChartByLessThanTheStrayDistance) {
   // The square of two charts, x < 0 (X) and x > 0 (Y). A face of chart X reaches 0.04 into Y at
   // one corner, under the stray distance (0.05): flagged as one of the faces at seam points,

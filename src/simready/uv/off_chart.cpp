@@ -43,10 +43,12 @@ OffChartResult split_off_chart_corners(const SourceAtlas& atlas, UVSurface& s, c
   std::vector<Index> near;
   // Faces with one corner off their chart first: a face with two, cut first, would take the
   // edge a neighbour's one-corner cut needs and leave its own q side for a later call.
-  std::vector<char> two_off(nt, 0);  // pass 0's finding, for pass 1
-  for (int pass = 0; pass < 2; ++pass) {
+  // Pass 0's findings: 1 a face off at two corners (for pass 1), 2 a face whose stray corner the
+  // seam cuts off (for pass 2: its two cuts would take the edges of two neighbours).
+  std::vector<char> later(nt, 0);
+  for (int pass = 0; pass < 3; ++pass) {
     for (Index t = 0; t < nt; ++t) {
-      if (!candidates[t] || touched[t] || !usable(t) || (pass == 1 && !two_off[t])) continue;
+      if (!candidates[t] || touched[t] || !usable(t) || (pass > 0 && later[t] != pass)) continue;
       const Index X = s.chart[t];
       const Triangle f = T[t];
       const Vec3 face_normal = (P[f[1]] - P[f[0]]).cross(P[f[2]] - P[f[0]]).normalized();
@@ -63,7 +65,7 @@ OffChartResult split_off_chart_corners(const SourceAtlas& atlas, UVSurface& s, c
       }
       const int out = 3 - static_cast<int>(std::count(in_x.begin(), in_x.end(), true));
       if (kb < 0) continue;
-      two_off[t] = out == 2;
+      if (pass == 0 && out == 2) later[t] = 1;
       const Vec3& c = P[f[kb]];
       near.clear();
       atlas.hosts_within(c, atlas.locate(c, normals[f[kb]]).distance + options.tolerance, near);
@@ -84,36 +86,23 @@ OffChartResult split_off_chart_corners(const SourceAtlas& atlas, UVSurface& s, c
           ++result.relabelled;
           break;
         }
-        if (a_in_y == b_in_y || (pass == 0 && out == 2)) continue;
-        // q: the corner in X only; the edge from it to the stray corner leaves X somewhere. With
-        // two corners off X the other one lies in Y: the half on q's side keeps one of them, and
-        // the next round cuts it (a stray corner, the other two in X and on the seam).
-        const int kq = a_in_y ? kc : ka;
-        if (!in_x[kq] || out > 2) continue;
-        const Index q = f[kq], stray = f[kb];
-        const auto& sides = edges.at(key(q, stray));
-        const auto [u, ku] = sides[0].first == t ? sides[1] : sides[0];
-        if (u == kNone || touched[u]) continue;
+        // Where the seam cuts the stray corner off (the other two in X only), both its edges
+        // cross the seam: the first cut leaves the half with the stray corner in X, a face off X
+        // at one corner with the new point on the seam, and the second cuts that half.
+        const bool corner_cut = !a_in_y && !b_in_y && out == 1;
+        if ((a_in_y == b_in_y && !corner_cut) || (pass == 0 && out == 2)) continue;
+        if (corner_cut && pass == 0) {
+          later[t] = 2;
+          continue;
+        }
         // Where the edge crosses the seam: the points as close to X as to Y (the seam's own
         // projection, not the tolerance's edge).
         auto nearer_x = [&](const Vec3& x) {
           const Host hx = atlas.locate(x, face_normal, X), hy = atlas.locate(x, face_normal, Y);
           return hx.found() && (!hy.found() || hx.distance <= hy.distance);
         };
-        if (!nearer_x(P[q]) || nearer_x(P[stray])) continue;
-        double inside = 0, outside = 1;
-        for (int i = 0; i < 40; ++i) {
-          const double mid = 0.5 * (inside + outside);
-          (nearer_x(P[q] + mid * (P[stray] - P[q])) ? inside : outside) = mid;
-        }
-        const double at = 0.5 * (inside + outside);
-        if (at < options.min_edge_fraction || at > 1 - options.min_edge_fraction) continue;
-        const Vec3 m = P[q] + at * (P[stray] - P[q]);
-        if (!in_chart(m, face_normal, X) || !in_chart(m, face_normal, Y)) continue;
-        const Index mi = static_cast<Index>(P.size());
-        P.push_back(m);
         // Face (x, y, z) with the split edge x-y at corner k: (x, m, z) and (m, y, z).
-        auto split_face = [&](Index face, int k, Index chart_x, Index chart_y) {
+        auto split_face = [&](Index face, int k, Index mi, Index chart_x, Index chart_y) {
           const Triangle old = T[face];
           const std::array<Vec2, 3> old_uv = s.uvs[face];
           Triangle first = old, second = old;
@@ -150,25 +139,62 @@ OffChartResult split_off_chart_corners(const SourceAtlas& atlas, UVSurface& s, c
           result.origin[face] = t;
           result.origin.push_back(t);
         };
-        // In t the edge runs q -> stray or stray -> q.
-        const int kt = sides[0].first == t ? sides[0].second : sides[1].second;
-        const bool from_q = T[t][kt] == q;
-        split_face(t, kt, from_q ? X : Y, from_q ? Y : X);
-        const Index cu = s.chart[u];
-        if (usable(u) && cu == X) {
-          // The face across reaches the stray corner from X too: its half there takes Y when
-          // its third corner lies in Y as well.
-          const Index w = T[u][(ku + 2) % 3];
-          const bool w_in_y = in_chart(P[w], normals[w], Y);
-          const bool starts_at_stray = T[u][ku] == stray;
-          split_face(u, ku, starts_at_stray && w_in_y ? Y : X, !starts_at_stray && w_in_y ? Y : X);
-        } else if (usable(u)) {
-          split_face(u, ku, cu, cu);
-        } else {
-          split_face(u, ku, kNone, kNone);
-          s.chart[u] = s.chart.back() = cu;
+        // Splits the edge q -> stray of \p face (t or a half of it) where it crosses the seam, and
+        // the face across it; the half of \p face with the stray corner takes Y when
+        // \p stray_half_in_y, else X. \return that half, or kNone when the edge is not cut.
+        auto cut_edge = [&](Index face, Index q, Index stray, bool stray_half_in_y) -> Index {
+          const auto& sides = edges.at(key(q, stray));  // filled with t's edges, before any split
+          const auto [u, ku] = sides[0].first == t ? sides[1] : sides[0];
+          if (u == kNone || touched[u]) return kNone;
+          if (!nearer_x(P[q]) || nearer_x(P[stray])) return kNone;
+          double inside = 0, outside = 1;
+          for (int i = 0; i < 40; ++i) {
+            const double mid = 0.5 * (inside + outside);
+            (nearer_x(P[q] + mid * (P[stray] - P[q])) ? inside : outside) = mid;
+          }
+          const double at = 0.5 * (inside + outside);
+          if (at < options.min_edge_fraction || at > 1 - options.min_edge_fraction) return kNone;
+          const Vec3 m = P[q] + at * (P[stray] - P[q]);
+          if (!in_chart(m, face_normal, X) || !in_chart(m, face_normal, Y)) return kNone;
+          const Index mi = static_cast<Index>(P.size());
+          P.push_back(m);
+          // In the face the edge runs q -> stray or stray -> q.
+          int kt = 0;
+          while (key(T[face][kt], T[face][(kt + 1) % 3]) != key(q, stray)) ++kt;
+          const bool from_q = T[face][kt] == q;
+          const Index stray_chart = stray_half_in_y ? Y : X;
+          split_face(face, kt, mi, from_q ? X : stray_chart, from_q ? stray_chart : X);
+          const Index stray_half = from_q ? static_cast<Index>(T.size() - 1) : face;
+          const Index cu = s.chart[u];
+          if (usable(u) && cu == X) {
+            // The face across reaches the stray corner from X too: its half there takes Y when
+            // its third corner lies in Y as well.
+            const Index w = T[u][(ku + 2) % 3];
+            const bool w_in_y = in_chart(P[w], normals[w], Y);
+            const bool starts_at_stray = T[u][ku] == stray;
+            split_face(u, ku, mi, starts_at_stray && w_in_y ? Y : X, !starts_at_stray && w_in_y ? Y : X);
+          } else if (usable(u)) {
+            split_face(u, ku, mi, cu, cu);
+          } else {
+            split_face(u, ku, mi, kNone, kNone);
+            s.chart[u] = s.chart.back() = cu;
+          }
+          result.faces += 2;
+          return stray_half;
+        };
+        const Index stray = f[kb];
+        if (corner_cut) {
+          const Index half = cut_edge(t, f[ka], stray, false);
+          if (half == kNone) continue;
+          cut_edge(half, f[kc], stray, true);
+          break;
         }
-        result.faces += 2;
+        // q: the corner in X only; the edge from it to the stray corner leaves X somewhere. With
+        // two corners off X the other one lies in Y: the half on q's side keeps one of them, and
+        // the next round cuts it (a stray corner, the other two in X and on the seam).
+        const int kq = a_in_y ? kc : ka;
+        if (!in_x[kq] || out > 2) continue;
+        if (cut_edge(t, f[kq], stray, true) == kNone) continue;
         break;
       }
     }

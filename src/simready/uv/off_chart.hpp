@@ -7,7 +7,8 @@
 // border (hundreds of texels off on an atlas of small charts). Cutting the face along the seam
 // (Algorithm 1 of the paper, done once more on that face alone) mends it: the edge from the
 // stray corner to the corner inside X only is split where it crosses the seam, the half on the stray
-// corner's side takes chart Y, the other half keeps X.
+// corner's side takes chart Y, the other half keeps X (where the seam cuts the stray corner
+// off, both its edges are split).
 #pragma once
 
 #include "simready/uv/transfer.hpp"
@@ -55,8 +56,9 @@ constexpr char kBrokenCandidate = 2;
 /// do not change (the new points lie on the edges), so neither do the surface's intersections,
 /// distance or volume; seam_edges are rebuilt. With two corners off X (the second one in Y) the
 /// half on q's side keeps the second one off X, with the split point on the seam: called again, it
-/// is cut the same way. Faces without UVs, on created surface or next to a face already changed
-/// stay.
+/// is cut the same way. With the other two corners in X only (the seam cuts the stray corner
+/// off), both edges to the stray corner are split so, and the triangle at the stray corner takes
+/// Y. Faces without UVs, on created surface or next to a face already changed stay.
 /// \pre s is a closed cut surface (two faces per edge, chart per face), \p atlas the one that cut it,
 ///      candidates.size() == s.triangles.size()
 OffChartResult split_off_chart_corners(const SourceAtlas& atlas, UVSurface& s, const std::vector<char>& candidates,
