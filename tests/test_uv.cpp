@@ -1286,6 +1286,28 @@ double flat_face_error(const uv::SourceAtlas& atlas, const uv::UVSurface& s, std
   return e;
 }
 
+/// After an off-chart cut of the two-chart square (X: x < 0, Y: x > 0): every face exact, every
+/// face at a point of \p in_x in X and at a point of \p in_y in Y, and another call on every face
+/// changes nothing.
+void expect_cut_along_the_seam(const uv::SourceAtlas& atlas, uv::UVSurface& s, const std::vector<Index>& in_x,
+                               const std::vector<Index>& in_y, const uv::OffChartOptions& oo) {
+  const Index X = atlas.chart(atlas.locate(Vec3(-0.5, 0, 0)).triangle), Y = atlas.chart(atlas.locate(Vec3(0.5, 0, 0)).triangle);
+  auto at_any = [](const Triangle& f, const std::vector<Index>& points) {
+    return std::any_of(points.begin(), points.end(), [&](Index p) { return std::count(f.begin(), f.end(), p) > 0; });
+  };
+  for (std::size_t t = 0; t < s.triangles.size(); ++t) {
+    EXPECT_LT(flat_face_error(atlas, s, t), 0.01) << "face " << t;
+    if (at_any(s.triangles[t], in_x)) {
+      EXPECT_EQ(s.chart[t], X) << "face " << t;
+    }
+    if (at_any(s.triangles[t], in_y)) {
+      EXPECT_EQ(s.chart[t], Y) << "face " << t;
+    }
+  }
+  const uv::OffChartResult again = uv::split_off_chart_corners(atlas, s, std::vector<char>(s.triangles.size(), 1), oo);
+  EXPECT_EQ(again.faces + again.relabelled, 0u);
+}
+
 TEST(OffChart, AFaceReachingAcrossASeamAtOneCornerIsCutAlongItAndAFaceInsideAnotherChartTakesIt) {
   // A flat square [-1, 1]^2 in two charts, x < 0 (X) and x > 0 (Y), far apart in the atlas. A
   // face of chart X has two corners in X (one on the seam) and one at x = 0.3 in Y, so its UVs
@@ -1374,20 +1396,9 @@ TEST(OffChart, AFaceReachingAcrossASeamAtTwoCornersIsCutAlongItInTwoCalls) {
   ASSERT_EQ(s.points.size(), 8u);
   EXPECT_NEAR(s.points[7].x(), 0.0, 1e-6);
   EXPECT_NEAR(s.points[7].y(), 0.2625, 1e-6);  // 5/8 of the way from q to second_stray
-  for (std::size_t t = 0; t < s.triangles.size(); ++t) {
-    EXPECT_LT(face_error(t), 0.01) << "face " << t;
-    // Every face with a stray corner now lies in Y, every face with q in X.
-    const auto& f = s.triangles[t];
-    if (std::count(f.begin(), f.end(), q)) {
-      EXPECT_EQ(s.chart[t], X) << "face " << t;
-    }
-    if (std::count(f.begin(), f.end(), first_stray) || std::count(f.begin(), f.end(), second_stray)) {
-      EXPECT_EQ(s.chart[t], Y) << "face " << t;
-    }
-  }
-  // A third call finds nothing left to cut.
-  const uv::OffChartResult third = uv::split_off_chart_corners(atlas, s, std::vector<char>(s.triangles.size(), 1), oo);
-  EXPECT_EQ(third.faces + third.relabelled, 0u);
+  // Every face with a stray corner now lies in Y, every face with q in X; a third call finds
+  // nothing left to cut.
+  expect_cut_along_the_seam(atlas, s, {q}, {first_stray, second_stray}, oo);
 }
 
 TEST(OffChart, AFaceWhoseCornerTheSeamCutsOffIsCutAlongBothEdges) {
@@ -1420,18 +1431,7 @@ TEST(OffChart, AFaceWhoseCornerTheSeamCutsOffIsCutAlongBothEdges) {
   EXPECT_NEAR(s.points[6].y(), 0.6 - 0.5 * 5 / 8.0, 1e-6);
   EXPECT_NEAR(s.points[7].x(), 0.0, 1e-6);
   EXPECT_NEAR(s.points[7].y(), -0.5 + 0.6 * 4 / 7.0, 1e-6);
-  for (std::size_t t = 0; t < s.triangles.size(); ++t) {
-    EXPECT_LT(face_error(t), 0.01) << "face " << t;
-    const auto& f = s.triangles[t];
-    if (std::count(f.begin(), f.end(), stray)) {
-      EXPECT_EQ(s.chart[t], Y) << "face " << t;
-    }
-    if (std::count(f.begin(), f.end(), q1) || std::count(f.begin(), f.end(), q2)) {
-      EXPECT_EQ(s.chart[t], X) << "face " << t;
-    }
-  }
-  const uv::OffChartResult again = uv::split_off_chart_corners(atlas, s, std::vector<char>(s.triangles.size(), 1), oo);
-  EXPECT_EQ(again.faces + again.relabelled, 0u);
+  expect_cut_along_the_seam(atlas, s, {q1, q2}, {stray}, oo);
 }
 
 TEST(OffChart, AFaceKnownBrokenIsCutWhereACornerLiesOffItsChartByLessThanTheStrayDistance) {
