@@ -1034,6 +1034,48 @@ TEST(UVFidelity, OrientationIsJudgedAgainstTheSheetWhoseUVsTheFaceCarries) {
   EXPECT_EQ(f.transferred.flipped_faces, 1u);
 }
 
+TEST(UVFidelity, OrientationIsJudgedAgainstASourceFaceFacingTheFaceWhereOneMatchesAsWell) {
+  // The unit sheet with a pleat: one small steep triangle turned away from the faces over the
+  // sheet (its normal's z -0.4), its UVs continuing the sheet's as a fold's middle layer does
+  // (positive UV area, so mirrored against the sheet's), through the centroid of a face over the
+  // sheet, where its UVs equal the face's. The face carries the sheet's UVs 0.3 texel off: the
+  // pleat matches its centroid better than the sheet, but the rest of its samples match the
+  // sheet, which faces it, so the face is judged against the sheet and is not flipped (judged
+  // against the pleat, whose back it would be over, it was). The same face mirrored still is.
+  Mesh m = unit_sheet();
+  const std::array<Vec3, 3> up = {Vec3(0.2, 0.2, 0.4e-3), Vec3(0.7, 0.3, 0.4e-3), Vec3(0.4, 0.8, 0.4e-3)};
+  const Vec3 centroid = (up[0] + up[1] + up[2]) / 3.0;
+  const double offset = 0.3 / 1024;  // in u, 0.3 texel
+  const Vec3 across(0, 1, 0), down_slope(0.4, 0, std::sqrt(1 - 0.16));  // the pleat's plane
+  // The pleat's u is the sheet's mirrored about x = mirror, chosen to equal the face's at the centroid.
+  const double mirror = ((0.05 + 0.9 * centroid.x() + offset - 0.05) / 0.9 + centroid.x()) / 2;
+  const Index first = static_cast<Index>(m.points.size());
+  for (const auto& [a, b] : {std::pair{-1.0, -1.0}, {0.0, 1.0}, {1.0, -1.0}}) {
+    const Vec3 p = centroid + 0.004 * (a * down_slope + b * across);
+    m.points.push_back(p);
+    m.uvs.emplace_back(0.05 + 0.9 * (2 * mirror - p.x()), 0.05 + 0.9 * p.y());
+  }
+  const Index pleat[3] = {first, first + 1, first + 2};
+  m.add_face(pleat, pleat, 3, 0, kNone);
+  const uv::SourceAtlas atlas(m, {});
+  const Index back = 2;
+  ASSERT_EQ(atlas.triangles().size(), 3u);
+  ASSERT_NEAR(atlas.normal(back).z(), -0.4, 1e-9);
+  ASSERT_GT(atlas.uv_area2(back), 0);
+  ASSERT_GT(atlas.uv_area2(0), 0);
+  uv::UVSurface target;
+  add_mapped_triangle(target, up, 0.9, false);
+  add_mapped_triangle(target, up, 0.9, true);
+  for (auto& uv : target.uvs)
+    for (Vec2& x : uv) x.x() += offset;
+  const metrics::UVFidelity f = metrics::measure_uv_fidelity(atlas, target, sheet_figures());
+  EXPECT_NEAR(f.faces[0].max_error, 0.3, 0.01);
+  EXPECT_FALSE(f.faces[0].flipped);
+  EXPECT_TRUE(f.faces[1].flipped);
+  EXPECT_EQ(f.transferred.flipped_faces, 1u);
+  EXPECT_EQ(f.transferred.faces_over_host_backs, 0u);
+}
+
 TEST(UVFidelity, AFaceOverTheBackOfItsHostCarriesItsUVsMirroredWithoutBeingFlipped) {
   // One sheet over the unit square (z = 0, facing up, UV = 0.05 + 0.9 (x, y)) and three target
   // faces just over it: one facing up with the host's UVs; one facing down (the back of the sheet

@@ -23,6 +23,7 @@ struct FaceResult {
   bool over_fold = false;  ///< differs from a host that is itself folded
   bool over_back = false;  ///< faces away from its host (the back of a sheet), its UVs mirrored as they must be
   bool flipped_sub_texel = false;  ///< flipped, but finer than the texture shows (not in flipped)
+  Index judged_against = kNone;    ///< the source face the orientation was judged against
   std::size_t samples_without_source_uv = 0;
 };
 
@@ -34,15 +35,16 @@ double texel_error(const Vec2& a, const Vec2& b, const Vec2& scale, bool repeats
 }
 
 /// The error of a sample (see sample_error) whose host is \p h; infinite without source UVs.
+/// \p matched takes the source face matched, \p facing_match the best matched of those facing \p n.
 double best_match(const uv::SourceAtlas& atlas, const Vec3& p, const Vec3& n, const Vec2& uv_out, const uv::Host& h,
-                  const UVFidelityOptions& o, std::vector<Index>& near, Index* matched) {
+                  const UVFidelityOptions& o, std::vector<Index>& near, Index* matched, Index* facing_match = nullptr) {
   const Vec2 scale(o.texture_width, o.texture_height);
   near.clear();
   atlas.hosts_within(p, h.distance + o.match_tolerance, near);
   // Source faces facing the other way (the far side of a thin sheet) match only when no face
   // that faces the same way does: a sliver's normal says little.
-  double best = std::numeric_limits<double>::infinity(), best_any = best;
-  Index best_face = kNone, best_any_face = kNone;
+  double best = std::numeric_limits<double>::infinity(), best_any = best, best_facing = best;
+  Index best_face = kNone, best_any_face = kNone, best_facing_face = kNone;
   for (Index g : near) {
     if (!atlas.has_uv(g)) continue;
     const Triangle& gt = atlas.triangles()[g];
@@ -51,10 +53,13 @@ double best_match(const uv::SourceAtlas& atlas, const Vec3& p, const Vec3& n, co
     closest_point_on_triangle(p, atlas.points()[gt[0]], atlas.points()[gt[1]], atlas.points()[gt[2]], &on.barycentric);
     const double e = texel_error(uv_out, atlas.uv_at(on), scale, o.texture_repeats);
     if (e < best_any) best_any = e, best_any_face = g;
-    if (atlas.normal(g).dot(n) >= -0.5 && e < best) best = e, best_face = g;
+    const double facing = atlas.normal(g).dot(n);
+    if (facing >= -0.5 && e < best) best = e, best_face = g;
+    if (facing > 0 && e < best_facing) best_facing = e, best_facing_face = g;
   }
   if (!std::isfinite(best)) best = best_any, best_face = best_any_face;
   if (matched) *matched = best_face;
+  if (facing_match) *facing_match = best_facing_face;
   if (!std::isfinite(best) && atlas.has_uv(h.triangle)) best = texel_error(uv_out, atlas.uv_at(h), scale, o.texture_repeats);
   return best;
 }
@@ -155,7 +160,9 @@ UVFidelity measure_uv_fidelity(const uv::SourceAtlas& atlas, const uv::UVSurface
       }
       double host_density_sum = 0;  // |UV area| / area of the host under each sample
       int host_density_count = 0;
-      Index centroid_match = kNone;  // the source face whose UVs the centroid's sample matched
+      Index centroid_match = kNone;   // the source face whose UVs the centroid's sample matched
+      Index centroid_facing = kNone;  // the best matched there of those facing the face's way
+      int matches = 0, facing_matches = 0;  // samples that matched a source face, one facing the face's way
       for (const Vec3& w : bary) {
         const Vec3 p = w[0] * a + w[1] * b + w[2] * c;
         const Vec2 uv_out = w[0] * u[0] + w[1] * u[1] + w[2] * u[2];
@@ -170,8 +177,10 @@ UVFidelity measure_uv_fidelity(const uv::SourceAtlas& atlas, const uv::UVSurface
           }
         }
         Index best_face = kNone;
-        double best = best_match(atlas, p, n, uv_out, h, o, near, &best_face);
-        if (&w == &bary[0]) centroid_match = best_face;
+        const bool centroid = &w == &bary[0];
+        double best = best_match(atlas, p, n, uv_out, h, o, near, &best_face, centroid ? &centroid_facing : nullptr);
+        if (centroid) centroid_match = best_face;
+        if (best_face != kNone) ++matches, facing_matches += atlas.normal(best_face).dot(n) > 0;
         if (!std::isfinite(best)) {
           ++r.samples_without_source_uv;
           continue;
@@ -189,7 +198,13 @@ UVFidelity measure_uv_fidelity(const uv::SourceAtlas& atlas, const uv::UVSurface
         r.over_no_uv_source = true;
         continue;
       }
-      const Index oriented_by = centroid_match != kNone ? centroid_match : hc.triangle;
+      Index oriented_by = centroid_match != kNone ? centroid_match : hc.triangle;
+      // The middle layer of a pleat (a fold of the source whose UVs run on) turns away while its
+      // UVs near the fold line equal its neighbours', and may match the centroid a hair better
+      // than the layer the face lies over: where most of the face's samples matched source faces
+      // facing its way, the best of those at the centroid is the one it is judged against.
+      if (centroid_facing != kNone && 2 * facing_matches > matches && n.dot(atlas.normal(oriented_by)) < 0)
+        oriented_by = centroid_facing;
       const double host_uv = atlas.uv_area2(oriented_by), out_uv = signed_area2(u[0], u[1], u[2]), out_area = 2 * area[t];
       const double host_density = host_density_count ? host_density_sum / host_density_count : 0.0;
       const double tiny = 1e-12;
@@ -203,6 +218,7 @@ UVFidelity measure_uv_fidelity(const uv::SourceAtlas& atlas, const uv::UVSurface
         // A face turned more than 90 degrees from its host (the back of a sheet stage 1 thickened,
         // a surface turned back over a fold) maps onto it reversed, so its UVs are mirrored as
         // the source's texture is seen from behind: flipped when they are not.
+        r.judged_against = oriented_by;
         r.over_back = n.dot(atlas.normal(oriented_by)) < 0;
         const bool differs = ((out_uv > 0) != (host_uv > 0)) != r.over_back;
         r.over_fold = differs && atlas.folded(oriented_by);
@@ -224,6 +240,7 @@ UVFidelity measure_uv_fidelity(const uv::SourceAtlas& atlas, const uv::UVSurface
     if (!r.errors.empty()) out.faces[t].max_error = r.max_error;
     out.faces[t].density_ratio = static_cast<float>(r.density_ratio);
     out.faces[t].flipped = r.flipped;
+    out.faces[t].judged_against = r.judged_against;
     if (!s.has_uv(t)) {
       ++out.faces_without_uv;
       const uv::Host hc = atlas.locate((s.points[s.triangles[t][0]] + s.points[s.triangles[t][1]] + s.points[s.triangles[t][2]]) / 3.0);

@@ -77,6 +77,7 @@ struct FaceFidelity {
   float max_error = std::numeric_limits<float>::quiet_NaN();      ///< texels; NaN: not measured (no UVs)
   float density_ratio = std::numeric_limits<float>::quiet_NaN();  ///< against the host; NaN: undefined
   bool flipped = false;
+  Index judged_against = kNone;  ///< the source face its orientation was judged against (kNone: not judged)
 };
 
 struct UVFidelity {
