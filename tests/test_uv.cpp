@@ -6,6 +6,7 @@
 #include "simready/mesh/triangulate.hpp"
 #include "simready/metrics/uv_fidelity.hpp"
 #include "simready/pipeline/convert.hpp"
+#include "simready/uv/flipped.hpp"
 #include "simready/uv/off_chart.hpp"
 #include "simready/uv/onto_source.hpp"
 #include "simready/uv/slivers.hpp"
@@ -1350,6 +1351,47 @@ void expect_cut_along_the_seam(const uv::SourceAtlas& atlas, uv::UVSurface& s, c
   EXPECT_EQ(again.faces + again.relabelled, 0u);
 }
 
+TEST(FlippedFaces, AFlippedFaceOfAFewTexelsTakesItsSourceFacesMapWhereThatMovesItsCornersLittle) {
+  // The unit sheet (922 texels per unit at 1024^2) and three faces over it with their UVs
+  // mirrored: one 0.0018 wide (1.2 texel^2, its corners up to 1.8 texels off), one 0.5 wide
+  // (corners hundreds of texels off: a face that straddles a seam, not a fold, is not mended so),
+  // and a small one labelled with a chart the source face is not of. With the moves capped at
+  // 2 texels only the first takes the source face's map: its UVs are then the source's at its
+  // corners, and it is no longer flipped.
+  const uv::SourceAtlas atlas(unit_sheet(), {});
+  uv::UVSurface target;
+  add_mapped_triangle(target, {Vec3(0.3, 0.3, 0), Vec3(0.3018, 0.30045, 0), Vec3(0.30072, 0.3018, 0)}, 0.9, true);
+  add_mapped_triangle(target, {Vec3(0.2, 0.2, 0), Vec3(0.7, 0.3, 0), Vec3(0.4, 0.8, 0)}, 0.9, true);
+  add_mapped_triangle(target, {Vec3(0.6, 0.6, 0), Vec3(0.6018, 0.60045, 0), Vec3(0.60072, 0.6018, 0)}, 0.9, true);
+  target.chart[2] = 1;
+  const metrics::UVFidelityOptions fo = sheet_figures();
+  const metrics::UVFidelity before = metrics::measure_uv_fidelity(atlas, target, fo);
+  std::vector<std::pair<Index, Index>> flipped;
+  for (Index t = 0; t < 3; ++t) {
+    ASSERT_TRUE(before.faces[t].flipped) << t;
+    ASSERT_NE(before.faces[t].judged_against, kNone);
+    const Triangle& f = target.triangles[t];
+    const Vec3 middle = (target.points[f[0]] + target.points[f[1]] + target.points[f[2]]) / 3.0;
+    EXPECT_EQ(before.faces[t].judged_against, atlas.locate(middle).triangle);
+    flipped.emplace_back(t, before.faces[t].judged_against);
+  }
+  EXPECT_LT(before.faces[0].max_error, 1.5);
+  const uv::UVSurface unchanged = target;
+  EXPECT_EQ(uv::take_source_face_maps(atlas, target, flipped, 2.0 / 1024), std::vector<Index>{0});
+  for (int k = 0; k < 3; ++k) {
+    const Vec3& x = target.points[target.triangles[0][k]];
+    EXPECT_NEAR(target.uvs[0][k].x(), 0.05 + 0.9 * x.x(), 1e-12);
+    EXPECT_NEAR(target.uvs[0][k].y(), 0.05 + 0.9 * x.y(), 1e-12);
+  }
+  EXPECT_EQ(target.uvs[1], unchanged.uvs[1]);
+  EXPECT_EQ(target.uvs[2], unchanged.uvs[2]);
+  const metrics::UVFidelity after = metrics::measure_uv_fidelity(atlas, target, fo);
+  EXPECT_FALSE(after.faces[0].flipped);
+  EXPECT_LT(after.faces[0].max_error, 0.01);
+  EXPECT_TRUE(after.faces[1].flipped);
+  EXPECT_EQ(after.transferred.flipped_faces, 2u);
+}
+
 TEST(OffChart, AFaceReachingAcrossASeamAtOneCornerIsCutAlongItAndAFaceInsideAnotherChartTakesIt) {
   // A flat square [-1, 1]^2 in two charts, x < 0 (X) and x > 0 (Y), far apart in the atlas. A
   // face of chart X has two corners in X (one on the seam) and one at x = 0.3 in Y, so its UVs
@@ -1733,12 +1775,17 @@ TEST(UVTransfer, ASecondCutThatMeetsItselfIsMadeAgainAvoidingItsOwnIntersections
   EXPECT_GT(cut["second_pass"]["folding_snaps"].get<std::size_t>(), 0u);  // refused, counted
   EXPECT_TRUE(cut["remeshed"].get<bool>());
   EXPECT_EQ(cut["second_pass"]["intersecting_pairs"].get<std::size_t>(), 0u);
-  // Measured: no broken face, the worst 2.2 texels (the one broken face, 440 texels off, was a
+  // Measured: no broken face, the worst 2.45 texels (the one broken face, 440 texels off, was a
   // sliver along a mirror seam with its inside across it: it now takes the other side's chart),
-  // 96.53% with density in [0.5, 2], 15 flipped (62 before the 47 under a texel were counted apart).
+  // 96.50% with density in [0.5, 2], 4 flipped (62 before the 47 under a texel were counted
+  // apart, 15 before the faces over a pleat were judged against the layer they lie over, 11
+  // before 7 of them, 1-3 texel^2, took their source face's map).
   const auto& t = transferred(r);
   EXPECT_GE(cut["relabelled_seam_triangles"].get<std::size_t>(), 1u);
   EXPECT_EQ(t["broken_faces"].get<std::size_t>(), 0u);
+  EXPECT_TRUE(cut["flips"]["kept"].get<bool>()) << cut["flips"].dump();
+  EXPECT_GE(cut["flips"]["mended_faces"].get<std::size_t>(), 5u);
+  EXPECT_LE(t["flipped_faces"].get<std::size_t>(), 6u);
   EXPECT_LT(t["texels"]["max"].get<double>(), 4.0);
   EXPECT_GT(t["density_ratio"]["inside_percent"].get<double>(), 96.0);
 }

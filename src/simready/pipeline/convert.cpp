@@ -15,6 +15,7 @@
 #include "simready/remesh/sizing.hpp"
 #include "simready/sdf/level_set.hpp"
 #include "simready/tet/tetgen_check.hpp"
+#include "simready/uv/flipped.hpp"
 #include "simready/uv/off_chart.hpp"
 #include "simready/uv/onto_source.hpp"
 #include "simready/uv/slivers.hpp"
@@ -1131,6 +1132,56 @@ std::optional<metrics::UVFidelity> split_off_chart_faces(Part& part, const uv::S
   return g;
 }
 
+/// The faces of a surface whose UV triangles the figures found flipped against the source face
+/// they were judged against (not finer than a texel, not created surface) take that face's map
+/// (uv::take_source_face_maps) where it moves no corner by more than half the broken-face
+/// threshold, as the transfer's own flip repair; a face that comes out still flipped or newly
+/// broken goes back. Kept when fewer faces are flipped, none more is broken and the largest error
+/// does not grow. UVs only: the positions, hence the verification, do not change.
+/// \pre \p measured is s's fidelity
+/// \return s's fidelity on return, or none when s is left as it was
+std::optional<metrics::UVFidelity> mend_flipped_faces(const uv::SourceAtlas& atlas, uv::UVSurface& s,
+                                                      const metrics::UVFidelity& measured,
+                                                      const metrics::UVFidelityOptions& fo, nlohmann::json& report) {
+  if (measured.transferred.flipped_faces == 0 || measured.faces.size() != s.triangles.size()) return std::nullopt;
+  const auto t0 = Clock::now();
+  std::vector<std::pair<Index, Index>> flipped;
+  for (std::size_t t = 0; t < s.triangles.size(); ++t)
+    if (measured.faces[t].flipped && !s.created[t] && measured.faces[t].judged_against != kNone)
+      flipped.emplace_back(static_cast<Index>(t), measured.faces[t].judged_against);
+  const double max_move = 0.5 * fo.broken_texels / std::max(fo.texture_width, fo.texture_height);
+  uv::UVSurface next = s;
+  std::vector<Index> changed = uv::take_source_face_maps(atlas, next, flipped, max_move);
+  nlohmann::json r = {{"candidates", flipped.size()}, {"flipped_faces", {{"before", measured.transferred.flipped_faces}}}};
+  metrics::UVFidelity g;
+  for (int round = 0; round < 2 && !changed.empty(); ++round) {
+    g = metrics::measure_uv_fidelity(atlas, next, fo);
+    const std::size_t before = changed.size();
+    changed.erase(std::remove_if(changed.begin(), changed.end(),
+                                 [&](Index t) {
+                                   const bool broken = g.faces[t].max_error > fo.broken_texels &&
+                                                       !(measured.faces[t].max_error > fo.broken_texels);
+                                   if (!g.faces[t].flipped && !broken) return false;
+                                   next.uvs[t] = s.uvs[t];
+                                   return true;
+                                 }),
+                  changed.end());
+    if (changed.size() == before) break;
+    if (round == 1) g = metrics::measure_uv_fidelity(atlas, next, fo);
+  }
+  r["mended_faces"] = changed.size();
+  const bool kept = !changed.empty() && g.transferred.flipped_faces < measured.transferred.flipped_faces &&
+                    g.transferred.broken_faces <= measured.transferred.broken_faces &&
+                    g.transferred.max <= measured.transferred.max;
+  if (kept) r["flipped_faces"]["after"] = g.transferred.flipped_faces;
+  r["kept"] = kept;
+  r["seconds"] = seconds_since(t0);
+  report["flips"] = std::move(r);
+  if (!kept) return std::nullopt;
+  s = std::move(next);
+  return g;
+}
+
 /// bisect_uv_strays works down to this fraction of --uv-tolerance (the remesh's refinement, to
 /// all of it).
 constexpr double kBisectTolerance = 0.5;
@@ -1532,6 +1583,9 @@ void transfer_part_uvs(Part& part, uv::TransferMode mode, const Mesh& tri, const
   uv::flag_created(atlas, s, to.created_distance, true, cut_against);
   j["contact_faces"] = std::count(s.created.begin(), s.created.end(), uv::kCreatedContact);
   part.uv_fidelity = measured && s.created == transfer_flags ? std::move(*measured) : metrics::measure_uv_fidelity(atlas, s, fo);
+  // Last, on the faces these figures count: the flipped ones take their source face's map.
+  if (mode == uv::TransferMode::cut && !j.contains("fallback"))
+    if (auto mended = mend_flipped_faces(atlas, s, *part.uv_fidelity, fo, j["cut"])) part.uv_fidelity = std::move(mended);
   j["fidelity"] = metrics::to_json(*part.uv_fidelity);
   j["fidelity_seconds"] = seconds_since(t1);
   part.uv = std::move(s);
