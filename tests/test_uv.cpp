@@ -1392,6 +1392,39 @@ TEST(FlippedFaces, AFlippedFaceOfAFewTexelsTakesItsSourceFacesMapWhereThatMovesI
   EXPECT_EQ(after.transferred.flipped_faces, 2u);
 }
 
+TEST(FlippedFaces, AFlippedFaceTakesTheMapOfTheChartsFaceUnderItWhereTheGivenOnesWouldMoveItTooFar) {
+  // The unit square as two triangles of one chart whose maps differ: the UV of (1, 0), a corner
+  // of the lower one only, moved by 0.05 in u (46 texels). A small face in the upper triangle
+  // with its UVs mirrored, given the lower triangle as its source face (as a face across a crease
+  // of a coarse source can be): the lower map moves its corners by about 18 texels, the upper
+  // one, the chart's face under its corners, by under 2: it takes the upper one.
+  Mesh m;
+  m.part_names = {"square"};
+  for (const Vec3& x : {Vec3(0, 0, 0), Vec3(1, 0, 0), Vec3(1, 1, 0), Vec3(0, 1, 0)}) {
+    m.points.push_back(x);
+    m.uvs.emplace_back(0.05 + 0.9 * x.x(), 0.05 + 0.9 * x.y());
+  }
+  m.uvs[1].x() += 0.05;
+  const Index lower[3] = {0, 1, 2}, upper[3] = {0, 2, 3};
+  m.add_face(lower, lower, 3, 0, kNone);
+  m.add_face(upper, upper, 3, 0, kNone);
+  const uv::SourceAtlas atlas(m, {});
+  ASSERT_EQ(atlas.num_charts(), 1u);
+  const Index below = atlas.locate(Vec3(0.8, 0.2, 0)).triangle, under = atlas.locate(Vec3(0.2, 0.6, 0)).triangle;
+  ASSERT_NE(below, under);
+  uv::UVSurface target;
+  add_mapped_triangle(target, {Vec3(0.2, 0.6, 0), Vec3(0.2018, 0.60045, 0), Vec3(0.20072, 0.6018, 0)}, 0.9, true);
+  const double far = (atlas.uv_extended(below, target.points[0]) - atlas.uv_extended(under, target.points[0])).norm();
+  EXPECT_GT(far * 1024, 15.0);
+  EXPECT_EQ(uv::take_source_face_maps(atlas, target, {{0, below}}, 2.0 / 1024), std::vector<Index>{0});
+  for (int k = 0; k < 3; ++k) {
+    const Vec3& x = target.points[target.triangles[0][k]];
+    EXPECT_NEAR(target.uvs[0][k].x(), 0.05 + 0.9 * x.x(), 1e-12);
+    EXPECT_NEAR(target.uvs[0][k].y(), 0.05 + 0.9 * x.y(), 1e-12);
+  }
+  EXPECT_FALSE(metrics::measure_uv_fidelity(atlas, target, sheet_figures()).faces[0].flipped);
+}
+
 TEST(OffChart, AFaceReachingAcrossASeamAtOneCornerIsCutAlongItAndAFaceInsideAnotherChartTakesIt) {
   // A flat square [-1, 1]^2 in two charts, x < 0 (X) and x > 0 (Y), far apart in the atlas. A
   // face of chart X has two corners in X (one on the seam) and one at x = 0.3 in Y, so its UVs
@@ -1777,15 +1810,15 @@ TEST(UVTransfer, ASecondCutThatMeetsItselfIsMadeAgainAvoidingItsOwnIntersections
   EXPECT_EQ(cut["second_pass"]["intersecting_pairs"].get<std::size_t>(), 0u);
   // Measured: no broken face, the worst 2.45 texels (the one broken face, 440 texels off, was a
   // sliver along a mirror seam with its inside across it: it now takes the other side's chart),
-  // 96.50% with density in [0.5, 2], 4 flipped (62 before the 47 under a texel were counted
+  // 96.51% with density in [0.5, 2], 1 flipped (62 before the 47 under a texel were counted
   // apart, 15 before the faces over a pleat were judged against the layer they lie over, 11
-  // before 7 of them, 1-3 texel^2, took their source face's map).
+  // before 10 of them, 0.1-3 texel^2, took a source face's map).
   const auto& t = transferred(r);
   EXPECT_GE(cut["relabelled_seam_triangles"].get<std::size_t>(), 1u);
   EXPECT_EQ(t["broken_faces"].get<std::size_t>(), 0u);
   EXPECT_TRUE(cut["flips"]["kept"].get<bool>()) << cut["flips"].dump();
-  EXPECT_GE(cut["flips"]["mended_faces"].get<std::size_t>(), 5u);
-  EXPECT_LE(t["flipped_faces"].get<std::size_t>(), 6u);
+  EXPECT_GE(cut["flips"]["mended_faces"].get<std::size_t>(), 8u);
+  EXPECT_LE(t["flipped_faces"].get<std::size_t>(), 3u);
   EXPECT_LT(t["texels"]["max"].get<double>(), 4.0);
   EXPECT_GT(t["density_ratio"]["inside_percent"].get<double>(), 96.0);
 }

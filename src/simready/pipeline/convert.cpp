@@ -1133,9 +1133,9 @@ std::optional<metrics::UVFidelity> split_off_chart_faces(Part& part, const uv::S
 }
 
 /// The faces of a surface whose UV triangles the figures found flipped against the source face
-/// they were judged against (not finer than a texel, not created surface) take that face's map
-/// (uv::take_source_face_maps) where it moves no corner by more than half the broken-face
-/// threshold, as the transfer's own flip repair; a face that comes out still flipped or newly
+/// they were judged against (not finer than a texel, not created surface) take that face's map,
+/// or a neighbouring one's of its chart (uv::take_source_face_maps), where it moves no corner by
+/// more than half the broken-face threshold, as the transfer's own flip repair; a face that comes out still flipped or newly
 /// broken goes back. Kept when fewer faces are flipped, none more is broken and the largest error
 /// does not grow. UVs only: the positions, hence the verification, do not change.
 /// \pre \p measured is s's fidelity

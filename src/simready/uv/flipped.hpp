@@ -15,10 +15,12 @@
 
 namespace simready::uv {
 
-/// Gives each face of \p faces (a face of \p s and the source face it lies over) that source
-/// face's UV map extended to its corners (SourceAtlas::uv_extended), where that face is of the
-/// face's chart and the map moves no corner by more than \p max_move (UV units). Only the face's
-/// own corners change (its neighbours keep theirs: a step of at most max_move between them).
+/// Gives each face of \p faces (a face of \p s and the source face it lies over, of its chart)
+/// a source face's UV map extended to its corners (SourceAtlas::uv_extended): of that source face
+/// and the chart's faces closest to its corners and centroid (a face over a crease of a coarse
+/// source lies over several, whose maps differ), the one that turns it as the given one does and
+/// moves its corners least, where that is no more than \p max_move (UV units). Only the face's own
+/// corners change (its neighbours keep theirs: a step of at most max_move between them).
 /// \pre every face index is one of s.triangles and has UVs, every source face one of atlas's
 /// \return the faces changed, in the order given
 std::vector<Index> take_source_face_maps(const SourceAtlas& atlas, UVSurface& s,
