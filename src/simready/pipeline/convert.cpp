@@ -1135,9 +1135,10 @@ std::optional<metrics::UVFidelity> split_off_chart_faces(Part& part, const uv::S
 /// The faces of a surface whose UV triangles the figures found flipped against the source face
 /// they were judged against (not finer than a texel, not created surface) take that face's map,
 /// or a neighbouring one's of its chart (uv::take_source_face_maps), where it moves no corner by
-/// more than half the broken-face threshold, as the transfer's own flip repair; a face that comes out still flipped or newly
-/// broken goes back. Kept when fewer faces are flipped, none more is broken and the largest error
-/// does not grow. UVs only: the positions, hence the verification, do not change.
+/// more than half the broken-face threshold, as the transfer's own flip repair; a face that
+/// comes out still flipped or newly broken goes back. Kept when fewer faces are flipped, none
+/// more is broken and the largest error does not grow. UVs only: the positions, hence the
+/// verification, do not change.
 /// \pre \p measured is s's fidelity
 /// \return s's fidelity on return, or none when s is left as it was
 std::optional<metrics::UVFidelity> mend_flipped_faces(const uv::SourceAtlas& atlas, uv::UVSurface& s,
@@ -1583,7 +1584,7 @@ void transfer_part_uvs(Part& part, uv::TransferMode mode, const Mesh& tri, const
   uv::flag_created(atlas, s, to.created_distance, true, cut_against);
   j["contact_faces"] = std::count(s.created.begin(), s.created.end(), uv::kCreatedContact);
   part.uv_fidelity = measured && s.created == transfer_flags ? std::move(*measured) : metrics::measure_uv_fidelity(atlas, s, fo);
-  // Last, on the faces these figures count: the flipped ones take their source face's map.
+  // Last, on the faces these figures count: the flipped ones take a source face's map.
   if (mode == uv::TransferMode::cut && !j.contains("fallback"))
     if (auto mended = mend_flipped_faces(atlas, s, *part.uv_fidelity, fo, j["cut"])) part.uv_fidelity = std::move(mended);
   j["fidelity"] = metrics::to_json(*part.uv_fidelity);

@@ -1,4 +1,4 @@
-// UV triangles turned against the source face they lie over, given that face's own map.
+// UV triangles turned against the source face they lie over, given one source face's own map.
 //
 // A triangle of a few texels over a crease or a fold of the source can carry corners whose UVs
 // are each within a texel or two of the source's, yet turn the wrong way: its corners' closest
