@@ -6,6 +6,7 @@
 #include "simready/mesh/triangulate.hpp"
 #include "simready/metrics/uv_fidelity.hpp"
 #include "simready/pipeline/convert.hpp"
+#include "simready/uv/creases.hpp"
 #include "simready/uv/flipped.hpp"
 #include "simready/uv/off_chart.hpp"
 #include "simready/uv/onto_source.hpp"
@@ -1351,6 +1352,87 @@ void expect_cut_along_the_seam(const uv::SourceAtlas& atlas, uv::UVSurface& s, c
   EXPECT_EQ(again.faces + again.relabelled, 0u);
 }
 
+/// A sheet folded back on itself along x = 0 (a fin: face A the plane z = 0 for x in [-1, 0], face
+/// B turning back from the fold line at 40 degrees, so their normals turn by 140 degrees), its
+/// UVs one chart unrolled without stretch (u from arc length along the profile, v = y).
+Mesh folded_fin() {
+  Mesh m;
+  m.part_names = {"fin"};
+  const double c = std::cos(40 * M_PI / 180), s = std::sin(40 * M_PI / 180);
+  const std::array<Vec3, 6> points = {Vec3(-1, 0, 0), Vec3(0, 0, 0), Vec3(0, 1, 0), Vec3(-1, 1, 0), Vec3(-c, 0, s), Vec3(-c, 1, s)};
+  const std::array<double, 6> arc = {0, 1, 1, 0, 2, 2};
+  for (int i = 0; i < 6; ++i) {
+    m.points.push_back(points[i]);
+    m.uvs.emplace_back(0.05 + 0.45 * arc[i], 0.05 + 0.9 * points[i].y());
+  }
+  const Index a[4] = {0, 1, 2, 3}, b[4] = {1, 4, 5, 2};
+  m.add_face(a, a, 4, 0, kNone);
+  m.add_face(b, b, 4, 0, kNone);
+  return triangulate(m);
+}
+
+/// The fin's UV at a point of it (A: z = 0, else B).
+Vec2 folded_fin_uv(const Vec3& x) {
+  const double arc = x.z() < 1e-12 ? 1 + x.x() : 1 + x.z() / std::sin(40 * M_PI / 180);
+  return Vec2(0.05 + 0.45 * arc, 0.05 + 0.9 * x.y());
+}
+
+TEST(Creases, ChordsOverASharpCreaseAreSplitAtItSoEachTriangleLiesOnOneFace) {
+  // A strip of triangles over the fin, one row of points on A and one on B, both 0.3 from the
+  // fold: every triangle is a chord through the inside of the fin, its corners' UVs exact but
+  // its UV density (the unrolled width 0.6 over a chord of 0.21) about three times the source's
+  // and its middle a hundred texels off. Every edge crossing the fold is split on it, so that
+  // every triangle lies on A or on B, exact.
+  const uv::SourceAtlas atlas(folded_fin(), {});
+  ASSERT_EQ(atlas.num_charts(), 1u);
+  const double c = std::cos(40 * M_PI / 180), s = std::sin(40 * M_PI / 180);
+  uv::UVSurface target;
+  constexpr int kRows = 5;
+  for (int i = 0; i < kRows; ++i) {
+    const double y = 0.1 + 0.2 * i;
+    target.points.emplace_back(-0.3, y, 0.0);         // 2i: on A
+    target.points.emplace_back(-0.3 * c, y, 0.3 * s);  // 2i + 1: on B
+  }
+  for (Index i = 0; i + 1 < kRows; ++i) {
+    const Index a0 = 2 * i, b0 = 2 * i + 1, a1 = 2 * i + 2, b1 = 2 * i + 3;
+    for (const Triangle& t : {Triangle{a0, b0, b1}, Triangle{a0, b1, a1}}) {
+      target.triangles.push_back(t);
+      target.uvs.push_back({folded_fin_uv(target.points[t[0]]), folded_fin_uv(target.points[t[1]]), folded_fin_uv(target.points[t[2]])});
+      target.chart.push_back(atlas.chart(0));
+      target.created.push_back(0);
+    }
+  }
+  const metrics::UVFidelityOptions fo = sheet_figures();
+  const metrics::UVFidelity before = metrics::measure_uv_fidelity(atlas, target, fo);
+  ASSERT_EQ(before.transferred.density_outside, target.triangles.size());
+  ASSERT_EQ(before.transferred.flipped_faces, 0u);
+  const uv::CreaseStats stats = uv::align_with_creases(atlas, target, fo, {});
+  EXPECT_EQ(stats.crease_edges, 1u);
+  EXPECT_EQ(stats.split_edges, 9u);  // the five rungs and four diagonals
+  EXPECT_EQ(target.points.size(), 2u * kRows + 9u);
+  EXPECT_EQ(target.triangles.size(), 3u * 2 * (kRows - 1));  // each triangle in three
+  const metrics::UVFidelity after = metrics::measure_uv_fidelity(atlas, target, fo);
+  EXPECT_EQ(after.transferred.flipped_faces, 0u);
+  EXPECT_EQ(after.transferred.density_outside, 0u);
+  std::size_t on_one_face = 0;
+  for (std::size_t t = 0; t < target.triangles.size(); ++t) {
+    bool on_a = true, on_b = true;
+    for (int k = 0; k < 3; ++k) {
+      const Vec3& x = target.points[target.triangles[t][k]];
+      on_a = on_a && std::abs(x.z()) < 1e-12;
+      on_b = on_b && std::abs(x.x() * s + x.z() * c) < 1e-12;  // B: the plane through the fold line at 40 degrees
+      EXPECT_LT((target.uvs[t][k] - folded_fin_uv(x)).norm(), 1e-9) << "face " << t << " corner " << k;
+    }
+    if (!(on_a || on_b)) continue;
+    ++on_one_face;
+    EXPECT_LT(after.faces[t].max_error, 0.01) << "face " << t;
+    EXPECT_NEAR(after.faces[t].density_ratio, 1.0, 1e-6) << "face " << t;
+  }
+  EXPECT_EQ(on_one_face, target.triangles.size());
+  EXPECT_LT(after.transferred.max, 0.01);
+  EXPECT_EQ(stats.changed, std::vector<char>(target.triangles.size(), 1));
+}
+
 TEST(FlippedFaces, AFlippedFaceOfAFewTexelsTakesItsSourceFacesMapWhereThatMovesItsCornersLittle) {
   // The unit sheet (922 texels per unit at 1024^2) and three faces over it with their UVs
   // mirrored: one 0.0018 wide (1.2 texel^2, its corners up to 1.8 texels off), one 0.5 wide
@@ -1820,7 +1902,13 @@ TEST(UVTransfer, ASecondCutThatMeetsItselfIsMadeAgainAvoidingItsOwnIntersections
   EXPECT_GE(cut["flips"]["mended_faces"].get<std::size_t>(), 8u);
   EXPECT_LE(t["flipped_faces"].get<std::size_t>(), 3u);
   EXPECT_LT(t["texels"]["max"].get<double>(), 4.0);
-  EXPECT_GT(t["density_ratio"]["inside_percent"].get<double>(), 96.0);
+  EXPECT_GT(t["density_ratio"]["inside_percent"].get<double>(), 96.7);
+  // The chords over its sharp creases: points moved or snapped onto them, kept with fewer faces
+  // outside the density band (602 -> 537 at the step, 96.51% -> 96.87% in the figures).
+  const nlohmann::json& creases = cut["creases"];
+  EXPECT_TRUE(creases["kept"].get<bool>()) << creases.dump();
+  EXPECT_GT(creases["moved_points"].get<std::size_t>() + creases["snapped_points"].get<std::size_t>(), 50u);
+  EXPECT_LT(creases["density_outside"]["after"].get<double>(), 0.95 * creases["density_outside"]["before"].get<double>());
 }
 
 /// Model, bound on broken faces (%), bound on faces with density in [0.5, 2] (%), smallest angle,

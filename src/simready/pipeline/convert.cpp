@@ -15,6 +15,7 @@
 #include "simready/remesh/sizing.hpp"
 #include "simready/sdf/level_set.hpp"
 #include "simready/tet/tetgen_check.hpp"
+#include "simready/uv/creases.hpp"
 #include "simready/uv/flipped.hpp"
 #include "simready/uv/off_chart.hpp"
 #include "simready/uv/onto_source.hpp"
@@ -1362,6 +1363,79 @@ void transfer_part_uvs(Part& part, uv::TransferMode mode, const Mesh& tri, const
     s = std::move(unmoved);
     restore_verified(part, std::move(verified));
   };
+  // Then the chords over the source's sharp creases (uv::align_with_creases): kept when the
+  // figures find fewer faces outside the density band, the faces it changed are no more often
+  // broken or flipped than those they replaced, their largest error no larger (or half a texel),
+  // and the surface still verifies.
+  auto align_with_creases = [&] {
+    // Nothing the figures count outside the band: nothing to gain (the step can only be kept
+    // with fewer faces outside it).
+    if (!measured || measured->faces.size() != s.triangles.size() || measured->transferred.density_outside == 0) return;
+    uv::UVSurface unaligned = s;
+    uv::CreaseOptions co;
+    co.only_around = [&faces = measured->faces, &fo](Index t) {
+      const double r = faces[t].density_ratio;
+      return r < 1 / fo.density_limit || r > fo.density_limit;
+    };
+    co.broken = [&faces = measured->faces, &fo](Index t) { return faces[t].max_error > fo.broken_texels; };
+    if (part.contact_tree) {
+      const TriangleBVH* contact = part.contact_tree.get();
+      const double clearance = part_clearance(part, options);
+      co.keep_out_of = [contact, clearance](const Vec3& x) { return contact->closest_point(x, clearance).triangle != kNone; };
+    }
+    const auto ta = Clock::now();
+    const uv::CreaseStats cs = uv::align_with_creases(atlas, s, fo, co);
+    nlohmann::json& record = j["cut"]["creases"];
+    record = {{"source_crease_edges", cs.crease_edges}, {"split_edges", cs.split_edges}, {"snapped_points", cs.snapped_points},
+              {"moved_points", cs.moved_points}, {"flipped_edges", cs.flipped_edges}};
+    if (cs.split_edges + cs.snapped_points + cs.moved_points + cs.flipped_edges == 0) {
+      record["seconds"] = seconds_since(ta);
+      return;
+    }
+    metrics::UVFidelity after = metrics::measure_uv_fidelity(atlas, s, fo);
+    // Broken and flipped faces and the largest error are compared over the faces the step changed
+    // and those they replaced: the figures' random samples move with every face's area, and an
+    // unchanged broken face's sampled error with them (sofa_frog_body: one 13.4 -> 17.1 texels).
+    struct Among {
+      std::size_t faces = 0, broken = 0, flipped = 0;
+      double max = 0;
+      void add(const metrics::FaceFidelity& f, double broken_texels) {
+        ++faces;
+        broken += f.max_error > broken_texels;
+        flipped += f.flipped;
+        if (std::isfinite(f.max_error)) max = std::max(max, double(f.max_error));
+      }
+    } replaced, changed;
+    std::set<Index> replaced_faces;
+    for (std::size_t t = 0; t < s.triangles.size(); ++t) {
+      if (!cs.changed[t] || s.created[t]) continue;
+      changed.add(after.faces[t], fo.broken_texels);
+      replaced_faces.insert(cs.replaced[t]);
+    }
+    for (const Index t : replaced_faces) replaced.add(measured->faces[t], fo.broken_texels);
+    const auto& a = measured->transferred;
+    const auto& b = after.transferred;
+    record["density_outside"] = {{"before", a.density_outside}, {"after", b.density_outside}};
+    record["changed_faces"] = {{"before", replaced.faces}, {"after", changed.faces}};
+    record["broken_faces"] = {{"before", replaced.broken}, {"after", changed.broken}};
+    record["flipped_faces"] = {{"before", replaced.flipped}, {"after", changed.flipped}};
+    record["max_texels"] = {{"before", replaced.max}, {"after", changed.max}};
+    bool kept = b.density_outside < a.density_outside && changed.broken <= replaced.broken &&
+                changed.flipped <= replaced.flipped && changed.max <= std::max(replaced.max, 0.5) + 1e-3;
+    if (kept) {
+      VerifiedPart verified = save_verified(part);
+      part.result = {s.points, s.triangles};
+      kept = verify_part(part, options.run_tetgen, tetgen_seconds);
+      if (!kept) {
+        record["dropped"] = "not simulation ready (" + part.failures.front() + ")";
+        restore_verified(part, std::move(verified));
+      }
+    }
+    record["kept"] = kept;
+    record["seconds"] = seconds_since(ta);
+    if (kept) measured = std::move(after);
+    else s = std::move(unaligned);
+  };
   switch (mode) {
     case uv::TransferMode::none: return;
     case uv::TransferMode::nearest: s = uv::transfer_nearest(atlas, before.points, before.triangles, to); break;
@@ -1485,6 +1559,7 @@ void transfer_part_uvs(Part& part, uv::TransferMode mode, const Mesh& tri, const
             if (auto mended = split_off_chart_faces(part, atlas, s, *measured, fo, voxel, options, tetgen_seconds, j["cut"]))
               measured = std::move(mended);
             move_onto_source();
+            align_with_creases();
           }
         } catch (const std::invalid_argument& e) {
           unremeshed_why = std::string("not remeshed along the seams (") + e.what() + ")";
