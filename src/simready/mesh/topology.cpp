@@ -73,6 +73,19 @@ std::vector<Triangle> mesh_triangles(const Mesh& mesh, Index part) {
   return out;
 }
 
+PointTriangles triangles_around_points(const std::vector<Triangle>& triangles, std::size_t num_points) {
+  PointTriangles r;
+  r.start.assign(num_points + 1, 0);
+  for (const Triangle& t : triangles)
+    for (const Index v : t) ++r.start[v + 1];
+  for (std::size_t v = 0; v < num_points; ++v) r.start[v + 1] += r.start[v];
+  r.triangles.resize(r.start[num_points]);
+  std::vector<std::uint32_t> fill(r.start.begin(), r.start.end() - 1);
+  for (std::size_t t = 0; t < triangles.size(); ++t)
+    for (const Index v : triangles[t]) r.triangles[fill[v]++] = static_cast<Index>(t);
+  return r;
+}
+
 std::vector<Index> triangle_components(const std::vector<Triangle>& triangles, std::size_t num_points,
                                        std::size_t* count) {
   UnionFind uf(num_points);

@@ -5,6 +5,7 @@
 #include "simready/mesh/mesh.hpp"
 
 #include <array>
+#include <cstdint>
 #include <optional>
 #include <vector>
 
@@ -35,6 +36,14 @@ struct TopologyStats {
 
 /// \param num_points size of the point array the triangles index into
 TopologyStats analyze_topology(const std::vector<Triangle>& triangles, std::size_t num_points);
+
+/// The triangles around every point, in compressed rows: those of point v are
+/// triangles[start[v]] .. triangles[start[v + 1] - 1], in increasing order.
+struct PointTriangles {
+  std::vector<std::uint32_t> start;  ///< num_points + 1 entries
+  std::vector<Index> triangles;
+};
+PointTriangles triangles_around_points(const std::vector<Triangle>& triangles, std::size_t num_points);
 
 /// Component label (0..k-1) of every triangle, connected through shared points.
 std::vector<Index> triangle_components(const std::vector<Triangle>& triangles, std::size_t num_points,

@@ -177,6 +177,10 @@ class CreaseAligner {
   bool part_passes(Index t, const std::array<Vec3, 3>& parent, const std::array<Vec3, 3>& corners,
                    const std::array<Vec2, 3>& uvs);
 
+  /// Moves point v (inside one chart; its triangles in \p rows) to \p to on crease \p crease,
+  /// its corners taking the chart's UV there, where that passes (acceptable).
+  bool try_move(const PointTriangles& rows, Index v, const Vec3& to, Index crease);
+
   /// The UV of point p in triangle t.
   Vec2 uv_of(Index t, Index p) const {
     for (int k = 0; k < 3; ++k)
@@ -292,6 +296,32 @@ bool CreaseAligner::acceptable(const std::vector<Change>& changes, bool flip, co
   return after < before - 1e-3 && outside_after <= outside_before;
 }
 
+bool CreaseAligner::try_move(const PointTriangles& rows, Index v, const Vec3& to, Index crease) {
+  if (options_.keep_out_of && options_.keep_out_of(to)) return false;
+  auto& P = s_.points;
+  const auto& T = s_.triangles;
+  const Index chart = s_.chart[rows.triangles[rows.start[v]]];
+  const Vec2 uv = creases_.uv_at(crease, to);
+  std::vector<Change> changes;
+  for (std::uint32_t i = rows.start[v]; i < rows.start[v + 1]; ++i) {
+    const Index t = rows.triangles[i];
+    Change ch{{P[T[t][0]], P[T[t][1]], P[T[t][2]]}, {}, s_.uvs[t], s_.uvs[t], chart, t};
+    ch.new_c = ch.old_c;
+    for (int k = 0; k < 3; ++k)
+      if (T[t][k] == v) ch.new_c[k] = to, ch.new_uv[k] = uv;
+    changes.push_back(ch);
+  }
+  if (!acceptable(changes, false)) return false;
+  P[v] = to;
+  for (std::uint32_t i = rows.start[v]; i < rows.start[v + 1]; ++i) {
+    const Index t = rows.triangles[i];
+    changed_[t] = 1;
+    for (int k = 0; k < 3; ++k)
+      if (T[t][k] == v) s_.uvs[t][k] = uv;
+  }
+  return true;
+}
+
 bool CreaseAligner::part_passes(Index t, const std::array<Vec3, 3>& parent, const std::array<Vec3, 3>& corners,
                                 const std::array<Vec2, 3>& uvs) {
   const double turn = signed_area2(s_.uvs[t][0], s_.uvs[t][1], s_.uvs[t][2]);
@@ -364,15 +394,15 @@ void CreaseAligner::split_crossing_edges(CreaseStats& stats) {
   }
   // Snaps: a crossing within snap_ratio of an end moves that end there (shortest moves first),
   // where the point lies inside one chart and the move passes as one of move_points_onto_creases.
-  std::vector<std::vector<Index>> point_faces(P.size());
-  for (Index t = 0; t < T.size(); ++t)
-    for (Index v : T[t]) point_faces[v].push_back(t);
+  const PointTriangles rows = triangles_around_points(T, P.size());
   auto movable = [&](Index v) {
-    const auto& faces = point_faces[v];
-    if (on_seam[v] || snapped[v] || faces.empty()) return false;
-    for (const Index t : faces)
-      if (s_.chart[t] != s_.chart[faces[0]] || !s_.has_uv(t) || s_.created[t] || (uv_of(t, v) - uv_of(faces[0], v)).norm() > 1e-12)
+    if (on_seam[v] || snapped[v] || rows.start[v] == rows.start[v + 1]) return false;
+    const Index first = rows.triangles[rows.start[v]];
+    for (std::uint32_t i = rows.start[v]; i < rows.start[v + 1]; ++i) {
+      const Index t = rows.triangles[i];
+      if (s_.chart[t] != s_.chart[first] || !s_.has_uv(t) || s_.created[t] || (uv_of(t, v) - uv_of(first, v)).norm() > 1e-12)
         return false;
+    }
     return true;
   };
   struct Snap {
@@ -388,28 +418,9 @@ void CreaseAligner::split_crossing_edges(CreaseStats& stats) {
     else if (c.t > 1 - options_.snap_ratio) snaps.push_back({(1 - c.t) * length, e.second, c.point, c.crease});
   }
   std::sort(snaps.begin(), snaps.end(), [](const Snap& a, const Snap& b) { return a.move < b.move; });
-  std::vector<Change> changes;
   for (const Snap& snap : snaps) {
-    const Index v = snap.point;
-    if (!movable(v) || (options_.keep_out_of && options_.keep_out_of(snap.to))) continue;
-    const Index chart = s_.chart[point_faces[v][0]];
-    const Vec2 uv = creases_.uv_at(snap.crease, snap.to);
-    changes.clear();
-    for (const Index t : point_faces[v]) {
-      Change ch{{P[T[t][0]], P[T[t][1]], P[T[t][2]]}, {}, s_.uvs[t], s_.uvs[t], chart, t};
-      ch.new_c = ch.old_c;
-      for (int k = 0; k < 3; ++k)
-        if (T[t][k] == v) ch.new_c[k] = snap.to, ch.new_uv[k] = uv;
-      changes.push_back(ch);
-    }
-    if (!acceptable(changes, false)) continue;
-    P[v] = snap.to;
-    for (const Index t : point_faces[v]) {
-      changed_[t] = 1;
-      for (int k = 0; k < 3; ++k)
-        if (T[t][k] == v) s_.uvs[t][k] = uv;
-    }
-    snapped[v] = 1;
+    if (!movable(snap.point) || !try_move(rows, snap.point, snap.to, snap.crease)) continue;
+    snapped[snap.point] = 1;
     ++stats.snapped_points;
   }
   // Splits of the crossings left (neither end moved, not within snap_ratio of one), first
@@ -510,17 +521,10 @@ void CreaseAligner::split_crossing_edges(CreaseStats& stats) {
 std::size_t CreaseAligner::move_points_onto_creases() {
   auto& P = s_.points;
   const auto& T = s_.triangles;
-  const std::size_t nv = P.size(), nt = T.size();
-  std::vector<std::uint32_t> start(nv + 1, 0);
-  for (const Triangle& t : T)
-    for (Index v : t) ++start[v + 1];
-  for (std::size_t v = 0; v < nv; ++v) start[v + 1] += start[v];
-  std::vector<Index> around(start[nv]);
-  {
-    std::vector<std::uint32_t> fill(start.begin(), start.end() - 1);
-    for (Index t = 0; t < nt; ++t)
-      for (Index v : T[t]) around[fill[v]++] = t;
-  }
+  const std::size_t nv = P.size();
+  const PointTriangles rows = triangles_around_points(T, nv);
+  const std::vector<std::uint32_t>& start = rows.start;
+  const std::vector<Index>& around = rows.triangles;
   std::vector<char> on_seam(nv, 0);
   for (const auto& [a, b] : s_.seam_edges) on_seam[a] = on_seam[b] = 1;
   // Candidates: points inside one chart (one UV) next to a selected triangle, within
@@ -561,29 +565,9 @@ std::size_t CreaseAligner::move_points_onto_creases() {
                    candidates.end());
   std::sort(candidates.begin(), candidates.end(), [](const Candidate& a, const Candidate& b) { return a.distance < b.distance; });
   std::size_t moved = 0;
-  std::vector<Change> changes;
   for (const Candidate& c : candidates) {
-    const Index v = c.point;
-    if (options_.keep_out_of && options_.keep_out_of(c.to)) continue;
-    const Index chart = s_.chart[around[start[v]]];
-    const Vec2 uv = creases_.uv_at(c.crease, c.to);
-    changes.clear();
-    for (std::uint32_t i = start[v]; i < start[v + 1]; ++i) {
-      const Index t = around[i];
-      Change ch{{P[T[t][0]], P[T[t][1]], P[T[t][2]]}, {}, s_.uvs[t], s_.uvs[t], chart, t};
-      ch.new_c = ch.old_c;
-      for (int k = 0; k < 3; ++k)
-        if (T[t][k] == v) ch.new_c[k] = c.to, ch.new_uv[k] = uv;
-      changes.push_back(ch);
-    }
-    if (!acceptable(changes, false)) continue;
-    P[v] = c.to;
-    for (std::uint32_t i = start[v]; i < start[v + 1]; ++i) {
-      changed_[around[i]] = 1;
-      for (int k = 0; k < 3; ++k)
-        if (T[around[i]][k] == v) s_.uvs[around[i]][k] = uv;
-    }
-    on_crease_[v] = 1;
+    if (!try_move(rows, c.point, c.to, c.crease)) continue;
+    on_crease_[c.point] = 1;
     ++moved;
   }
   return moved;

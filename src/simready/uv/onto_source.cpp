@@ -18,17 +18,10 @@ std::size_t move_onto_source(const SourceAtlas& atlas, UVSurface& s, const metri
   const double junction_reach = std::max(reach, options.junction_reach);
   auto& P = s.points;
   const auto& T = s.triangles;
-  const std::size_t nv = P.size(), nt = T.size();
-  std::vector<std::uint32_t> start(nv + 1, 0);
-  for (const Triangle& t : T)
-    for (Index v : t) ++start[v + 1];
-  for (std::size_t v = 0; v < nv; ++v) start[v + 1] += start[v];
-  std::vector<Index> around(start[nv]);
-  {
-    std::vector<std::uint32_t> fill(start.begin(), start.end() - 1);
-    for (Index t = 0; t < nt; ++t)
-      for (Index v : T[t]) around[fill[v]++] = t;
-  }
+  const std::size_t nv = P.size();
+  const PointTriangles rows = triangles_around_points(T, nv);
+  const std::vector<std::uint32_t>& start = rows.start;
+  const std::vector<Index>& around = rows.triangles;
   const std::vector<Vec3> normals = vertex_normals(P, T);
   // Where each point would go (none: stays).
   std::vector<Vec3> target(nv, Vec3::Zero());
