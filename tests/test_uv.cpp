@@ -10,6 +10,7 @@
 #include "simready/uv/flipped.hpp"
 #include "simready/uv/off_chart.hpp"
 #include "simready/uv/onto_source.hpp"
+#include "simready/uv/recut.hpp"
 #include "simready/uv/slivers.hpp"
 #include "simready/uv/source_atlas.hpp"
 #include "simready/uv/transfer.hpp"
@@ -1674,15 +1675,13 @@ TEST(OffChart, AFaceKnownBrokenIsCutWhereACornerLiesOffItsChartByLessThanTheStra
   }
 }
 
-TEST(OntoSource, AJunctionOffThePointWhereItsChartsMeetMovesThere) {
-  // A flat square fan of four triangles around the origin, each its own chart in its own corner
-  // of the atlas: four seams meet at the origin. The target is the same fan with its junction
-  // 0.08 to the right, inside the right-hand chart: the other three faces reach into it with
-  // their own charts' UVs (a broken face, several texels off). The junction goes back there.
+/// A flat square fan of four triangles around the origin (right, top, left and bottom of it),
+/// each its own chart in its own corner of the atlas: four seams meet at the origin.
+const Vec3 kFanRim[4] = {{1, -1, 0}, {1, 1, 0}, {-1, 1, 0}, {-1, -1, 0}};
+Mesh fan_of_four_charts() {
   Mesh fan;
   fan.part_names = {"fan"};
-  const Vec3 rim[4] = {{1, -1, 0}, {1, 1, 0}, {-1, 1, 0}, {-1, -1, 0}};
-  fan.points = {Vec3::Zero(), rim[0], rim[1], rim[2], rim[3]};
+  fan.points = {Vec3::Zero(), kFanRim[0], kFanRim[1], kFanRim[2], kFanRim[3]};
   for (Index k = 0; k < 4; ++k) {
     const Vec2 offset(0.5 * (k % 2), 0.5 * (k / 2));
     const Index p[3] = {0, k + 1, (k + 1) % 4 + 1};
@@ -1693,7 +1692,15 @@ TEST(OntoSource, AJunctionOffThePointWhereItsChartsMeetMovesThere) {
     }
     fan.add_face(p, u, 3, 0, kNone);
   }
-  const uv::SourceAtlas atlas(fan, {});
+  return fan;
+}
+
+TEST(OntoSource, AJunctionOffThePointWhereItsChartsMeetMovesThere) {
+  // The fan of four charts. The target is the same fan with its junction 0.08 to the right,
+  // inside the right-hand chart: the other three faces reach into it with their own charts'
+  // UVs (a broken face, several texels off). The junction goes back there.
+  const Vec3* rim = kFanRim;
+  const uv::SourceAtlas atlas(fan_of_four_charts(), {});
   ASSERT_EQ(atlas.num_charts(), 4u);
   uv::UVSurface s;
   s.points = {Vec3(0.08, 0, 0), rim[0], rim[1], rim[2], rim[3]};
@@ -1784,6 +1791,97 @@ TEST(OntoSource, SeamlessPointsAboveARidgeMoveOntoItAndTheirFacesMatchTheSourceM
   for (int j = 0; j <= 2; ++j) s.points[3 * j + 1].z() = 0.05;
   oo.keep_out_of = [](const Vec3& x) { return std::abs(x.x()) < 0.1; };
   EXPECT_EQ(uv::move_onto_source(atlas, s, fo, oo), 0u);
+}
+
+TEST(Recut, AFaceOverFourChartsIsTiledByTheSourceTrianglesUnderItAndItsNeighboursKeepTheirMaps) {
+  // The fan of four charts (right, top, left, bottom of the origin). A target face with a corner
+  // in each of the right, top and left charts covers the junction and a wedge of the bottom
+  // chart along its lower edge; labelled with the right-hand chart, it is hundreds of texels off
+  // over the other three. The faces across its edges are labelled so too.
+  const uv::SourceAtlas atlas(fan_of_four_charts(), {});
+  ASSERT_EQ(atlas.num_charts(), 4u);
+  auto chart_at = [&](double x, double y) { return atlas.chart(atlas.locate(Vec3(x, y, 0), Vec3::UnitZ()).triangle); };
+  const Index right = chart_at(0.5, 0), top = chart_at(0, 0.5), left = chart_at(-0.5, 0), bottom = chart_at(0, -0.5);
+  uv::UVSurface s;
+  s.points = {{-0.3, -0.15, 0}, {0.3, -0.15, 0}, {0, 0.35, 0}, {0, -0.6, 0}, {0.6, 0.35, 0}, {-0.6, 0.35, 0}};
+  add_face_in_chart(s, atlas, {0, 1, 2}, right);
+  add_face_in_chart(s, atlas, {1, 0, 3}, bottom);
+  add_face_in_chart(s, atlas, {2, 1, 4}, right);
+  add_face_in_chart(s, atlas, {0, 2, 5}, left);
+  const uv::UVSurface before = s;
+  EXPECT_GT(flat_face_error(atlas, s, 0), 100.0);
+  uv::RecutOptions ro;
+  ro.tolerance = 1e-3;
+  const uv::RecutResult r = uv::recut_faces(atlas, s, {0}, ro);
+  EXPECT_EQ(r.faces, 1u);
+  EXPECT_EQ(r.neighbours, 3u);
+  EXPECT_EQ(r.refused, 0u);
+  // The junction inside, two points on the lower edge (where x = +-y meets y = -0.15) and one on
+  // each upper edge (where they meet it at 0.5625 of the way from its start).
+  ASSERT_EQ(s.points.size(), 11u);
+  const std::vector<Vec3> made = {{0, 0, 0}, {0.15, -0.15, 0}, {-0.15, -0.15, 0}, {0.13125, 0.13125, 0}, {-0.13125, 0.13125, 0}};
+  for (const Vec3& x : made)
+    EXPECT_TRUE(std::any_of(s.points.begin() + 6, s.points.end(), [&](const Vec3& p) { return (p - x).norm() < 1e-12; }))
+        << x.transpose();
+  // The face's pieces: two triangles in each of the right, top and left charts, one in the
+  // bottom one, each exact; the faces across: one more triangle per point on their edge.
+  ASSERT_EQ(s.triangles.size(), 14u);
+  std::map<Index, int> pieces;
+  for (std::size_t t = 0; t < s.triangles.size(); ++t) {
+    ASSERT_NE(r.origin[t], kNone) << "face " << t;
+    if (r.split_across[t]) continue;
+    ++pieces[s.chart[t]];
+    EXPECT_LT(flat_face_error(atlas, s, t), 0.01) << "face " << t;
+  }
+  EXPECT_EQ(pieces, (std::map<Index, int>{{right, 2}, {top, 2}, {left, 2}, {bottom, 1}}));
+  // Every part of a face across gives each of its corners the UV the whole face gave that point.
+  for (std::size_t t = 0; t < s.triangles.size(); ++t) {
+    if (!r.split_across[t]) continue;
+    const Index from = std::find_if(before.triangles.begin() + 1, before.triangles.end(), [&](const Triangle& g) {
+                         return std::count(g.begin(), g.end(), s.triangles[t][2]) > 0;
+                       }) - before.triangles.begin();
+    ASSERT_LT(from, 4u);
+    const Triangle& g = before.triangles[from];
+    EXPECT_EQ(s.chart[t], before.chart[from]);
+    for (int k = 0; k < 3; ++k) {
+      const Vec3& x = s.points[s.triangles[t][k]];
+      Vec3 w;
+      closest_point_on_triangle(x, before.points[g[0]], before.points[g[1]], before.points[g[2]], &w);
+      const Vec2 uv = w[0] * before.uvs[from][0] + w[1] * before.uvs[from][1] + w[2] * before.uvs[from][2];
+      EXPECT_LT((s.uvs[t][k] - uv).norm(), 1e-12) << "face " << t << " corner " << k;
+    }
+  }
+  // The seams run from the junction to the four points on the face's edges.
+  const Index junction = static_cast<Index>(std::find_if(s.points.begin(), s.points.end(), [](const Vec3& p) { return p.norm() < 1e-12; }) -
+                                            s.points.begin());
+  std::size_t from_junction = 0;
+  for (const auto& [a, b] : s.seam_edges) from_junction += a == junction || b == junction;
+  EXPECT_EQ(from_junction, 4u);
+}
+
+TEST(Recut, AFaceWhollyOverAnotherChartTakesItsMapAndOneOverAHoleIsLeftAsItWas) {
+  const uv::SourceAtlas atlas(fan_of_four_charts(), {});
+  auto chart_at = [&](double x, double y) { return atlas.chart(atlas.locate(Vec3(x, y, 0), Vec3::UnitZ()).triangle); };
+  uv::UVSurface s;
+  // Inside the top chart, labelled with the right one; and a face reaching past the fan's rim,
+  // where no source lies under it.
+  s.points = {{-0.2, 0.6, 0}, {0.2, 0.6, 0}, {0, 0.8, 0}, {0.6, -0.2, 0}, {1.3, 0, 0}, {0.6, 0.2, 0}};
+  add_face_in_chart(s, atlas, {0, 1, 2}, chart_at(0.5, 0));
+  add_face_in_chart(s, atlas, {3, 4, 5}, chart_at(0.5, 0));
+  const uv::UVSurface before = s;
+  EXPECT_GT(flat_face_error(atlas, s, 0), 100.0);
+  uv::RecutOptions ro;
+  ro.tolerance = 1e-3;
+  const uv::RecutResult r = uv::recut_faces(atlas, s, {0, 1}, ro);
+  EXPECT_EQ(r.relabelled, 1u);
+  EXPECT_EQ(r.faces, 0u);
+  EXPECT_EQ(r.refused, 1u);
+  ASSERT_EQ(s.triangles.size(), 2u);
+  EXPECT_EQ(s.chart[0], chart_at(0, 0.5));
+  EXPECT_LT(flat_face_error(atlas, s, 0), 0.01);
+  EXPECT_EQ(s.uvs[1], before.uvs[1]);
+  EXPECT_EQ(s.points.size(), before.points.size());
+  EXPECT_THROW(uv::recut_faces(atlas, s, {0}, uv::RecutOptions{}), std::invalid_argument);
 }
 
 TEST(Textures, SizesOfPngAndJpegAndTheMaterialsThatUseThem) {
@@ -1891,12 +1989,16 @@ TEST(UVTransfer, ASecondCutThatMeetsItselfIsMadeAgainAvoidingItsOwnIntersections
   EXPECT_TRUE(cut["remeshed"].get<bool>());
   EXPECT_EQ(cut["second_pass"]["intersecting_pairs"].get<std::size_t>(), 0u);
   // Measured: no broken face, the worst 2.45 texels (the one broken face, 440 texels off, was a
-  // sliver along a mirror seam with its inside across it: it now takes the other side's chart),
-  // 96.51% with density in [0.5, 2], 1 flipped (62 before the 47 under a texel were counted
-  // apart, 15 before the faces over a pleat were judged against the layer they lie over, 11
-  // before 10 of them, 0.1-3 texel^2, took a source face's map).
+  // sliver along a mirror seam with its inside across it: it took the other side's chart, and
+  // since the re-cut it is tiled by the source triangles under it before that), 96.51% with
+  // density in [0.5, 2], 1 flipped (62 before the 47 under a texel were counted apart, 15 before
+  // the faces over a pleat were judged against the layer they lie over, 11 before 10 of them,
+  // 0.1-3 texel^2, took a source face's map).
   const auto& t = transferred(r);
-  EXPECT_GE(cut["relabelled_seam_triangles"].get<std::size_t>(), 1u);
+  const nlohmann::json& recut = cut["recut"];
+  EXPECT_TRUE(recut["kept"].get<bool>()) << recut.dump();
+  EXPECT_EQ(recut["broken_faces"]["before"].get<std::size_t>(), 1u);
+  EXPECT_EQ(recut["broken_faces"]["after"].get<std::size_t>(), 0u);
   EXPECT_EQ(t["broken_faces"].get<std::size_t>(), 0u);
   EXPECT_TRUE(cut["flips"]["kept"].get<bool>()) << cut["flips"].dump();
   EXPECT_GE(cut["flips"]["mended_faces"].get<std::size_t>(), 8u);
@@ -1976,8 +2078,11 @@ INSTANTIATE_TEST_SUITE_P(Data, UVCutModel,
                                            // turned back took UVs 2.3 units off) before a chart's
                                            // closest host was preferred to a farther part of it
                                            // facing the query; measured 4.0, 0.003% broken
-                                           // (1 face), density 99.26%, p99 0.40, angle 5.0.
-                                           CutBounds{"anatomical_uv/sofa_head.obj", 0.02, 99.2, 3.0, 0.5, 8.0, 0.2},
+                                           // (1 face), density 99.26%, p99 0.40, angle 5.0;
+                                           // since the re-cut tiles that face by the source
+                                           // triangles under it, no broken face, max 2.2,
+                                           // angle 1.83 (a piece of it).
+                                           CutBounds{"anatomical_uv/sofa_head.obj", 0.001, 99.2, 1.5, 0.5, 3.0, 0.2},
                                            // The assimp spider (UVs outside [0, 1], 768^2): its
                                            // legs' creases cut (bend cuts), measured 0.005%
                                            // broken (12 of 265,128 faces; 0.42% before), p99
@@ -2136,12 +2241,15 @@ TEST(UVTransfer, BendCutsAlongTheSpidersPrismLegLeaveAFractionOfItsFacesBroken) 
   EXPECT_LT(with, 0.5 * without);
 }
 
-/// One tooth (OBJ group) of sofa_teeth converted at defaults with its 512^2 texture.
-nlohmann::json convert_tooth(const std::string& path, const std::string& group, std::size_t faces, bool compare_uv_modes) {
+/// One tooth (OBJ group) of sofa_teeth converted at defaults (or \p voxel_size) with its 512^2
+/// texture.
+nlohmann::json convert_tooth(const std::string& path, const std::string& group, std::size_t faces, bool compare_uv_modes,
+                             double voxel_size = 0) {
   const Mesh tooth = one_part(io::read_mesh(path), group);
   EXPECT_EQ(tooth.num_faces(), faces);
   pipeline::ConvertOptions o;
   o.compare_uv_modes = compare_uv_modes;
+  o.voxel_size = voxel_size;
   o.texture = (fs::path(path).parent_path() / "sofa_teeth_color.png").string();  // its mtllib is not shipped
   const auto result = pipeline::convert(tooth, o);
   for (const auto& f : result.failures) ADD_FAILURE() << f;
@@ -2195,6 +2303,22 @@ TEST(UVTransfer, ToothFaceKnownBrokenWithCornersJustOffItsChartIsCutAlongTheSeam
   EXPECT_EQ(t["broken_faces"].get<std::size_t>(), 0u);
   EXPECT_LT(t["texels"]["max"].get<double>(), 2.0);
   EXPECT_GT(r["parts"][0]["uv"]["cut"]["off_chart"]["split_faces"].get<std::size_t>(), 0u);
+}
+
+TEST(UVTransfer, ToothFacesOverThreeChartsAreRecutByTheSourceTrianglesUnderThem) {
+  // A fourth tooth, at the voxel the whole model gives it (the model's longest side / 4 / 256),
+  // where the steps before leave two faces over three charts or more (the cut's bisection and the
+  // off-chart split each see two at a time): re-cut by the source triangles under them, none is
+  // left broken. Measured: no broken face of 22,666, max 0.10 texel (1 broken face, 138 texels,
+  // before the re-cut).
+  SIMREADY_REQUIRE_MODEL(path, "anatomical_uv/sofa_teeth.obj");
+  const nlohmann::json r = convert_tooth(path, "Group36", 648, false, 0.0035216730859375);
+  const auto& t = transferred(r);
+  EXPECT_EQ(t["broken_faces"].get<std::size_t>(), 0u);
+  EXPECT_LT(t["texels"]["max"].get<double>(), 2.0);
+  const auto& recut = r["parts"][0]["uv"]["cut"]["recut"];
+  EXPECT_GT(recut["recut_faces"].get<std::size_t>(), 0u);
+  EXPECT_LT(recut["broken_faces"]["after"].get<std::size_t>(), recut["broken_faces"]["before"].get<std::size_t>());
 }
 
 TEST(UVTransfer, ContactFacesTheDisjointCutMadeAreCreatedSurfaceEvenNearTheSource) {

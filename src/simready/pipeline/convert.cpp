@@ -19,6 +19,7 @@
 #include "simready/uv/flipped.hpp"
 #include "simready/uv/off_chart.hpp"
 #include "simready/uv/onto_source.hpp"
+#include "simready/uv/recut.hpp"
 #include "simready/uv/slivers.hpp"
 #include "simready/uv/transfer.hpp"
 #include "simready/metrics/uv_fidelity.hpp"
@@ -1133,6 +1134,104 @@ std::optional<metrics::UVFidelity> split_off_chart_faces(Part& part, const uv::S
   return g;
 }
 
+/// The broken faces the earlier steps left (where three or more charts meet under one face), each
+/// tiled by the source triangles under it (uv::recut_faces), worst first, in up to three rounds: a
+/// face any of whose pieces comes out broken or flipped goes back, and the round is made again
+/// without it (up to three tries). Kept when fewer faces are broken in all (or as many with a
+/// smaller largest error), no more flipped, and the surface still verifies (positions do not
+/// change; triangles do). The report's after-figures are the tried ones; "kept" says which.
+/// \pre part.result is s's surface, verified; \p measured is s's fidelity
+/// \return s's fidelity on return, or none when s is left as it was
+std::optional<metrics::UVFidelity> recut_broken_faces(Part& part, const uv::SourceAtlas& atlas, uv::UVSurface& s,
+                                                      const metrics::UVFidelity& measured,
+                                                      const metrics::UVFidelityOptions& fo, double voxel,
+                                                      const ConvertOptions& options, double* tetgen_seconds,
+                                                      nlohmann::json& report) {
+  if (measured.transferred.broken_faces == 0 || measured.faces.size() != s.triangles.size()) return std::nullopt;
+  const auto t0 = Clock::now();
+  uv::RecutOptions ro;
+  // A face over a crease the level set rounded lies up to about a voxel off the source faces
+  // under it, turned from them by up to half the crease's angle.
+  ro.tolerance = voxel;
+  ro.max_turn_degrees = 80;
+  uv::UVSurface next = s;
+  metrics::UVFidelity g = measured;
+  std::size_t recut = 0, neighbours = 0, refused = 0, relabelled = 0, given_back = 0;
+  double smallest_angle = 180;
+  auto bad = [&](const metrics::FaceFidelity& x) { return x.max_error > fo.broken_texels || x.flipped; };
+  int rounds = 0;
+  for (; rounds < 3; ++rounds) {
+    std::vector<Index> candidates;
+    for (Index t = 0; t < next.triangles.size(); ++t)
+      if (!next.created[t] && g.faces[t].max_error > fo.broken_texels) candidates.push_back(t);
+    std::sort(candidates.begin(), candidates.end(),
+              [&](Index a, Index b) { return g.faces[a].max_error > g.faces[b].max_error; });
+    uv::UVSurface trial;
+    uv::RecutResult done;
+    metrics::UVFidelity h;
+    bool clean = false;
+    for (int attempt = 0; attempt < 3 && !clean && !candidates.empty(); ++attempt) {
+      trial = next;
+      done = uv::recut_faces(atlas, trial, candidates, ro);
+      if (attempt == 0) refused += done.refused;  // the faces the source under them does not tile
+      if (done.faces + done.relabelled == 0) break;
+      h = metrics::measure_uv_fidelity(atlas, trial, fo);
+      // A re-cut stays when none of its pieces is broken or flipped. The faces split across its
+      // edges keep their UVs: an error the figures now find in a part of one was there before
+      // (the next round re-cuts it).
+      std::set<Index> failed;
+      for (std::size_t t = 0; t < trial.triangles.size(); ++t)
+        if (done.origin[t] != kNone && !done.split_across[t] && bad(h.faces[t])) failed.insert(done.origin[t]);
+      clean = failed.empty();
+      for (const Index from : failed) {
+        candidates.erase(std::remove(candidates.begin(), candidates.end(), from), candidates.end());
+        ++given_back;
+      }
+    }
+    if (!clean || h.transferred.flipped_faces > g.transferred.flipped_faces) break;
+    std::vector<Triangle> made;
+    for (std::size_t t = 0; t < trial.triangles.size(); ++t)
+      if (done.origin[t] != kNone) made.push_back(trial.triangles[t]);
+    smallest_angle = std::min(smallest_angle, metrics::triangle_quality(trial.points, made).min_angle_degrees);
+    next = std::move(trial);
+    g = std::move(h);
+    recut += done.faces;
+    neighbours += done.neighbours;
+    relabelled += done.relabelled;
+  }
+  // Kept with fewer broken faces in all, or as many and a smaller largest error.
+  if (!(g.transferred.broken_faces < measured.transferred.broken_faces ||
+        (g.transferred.broken_faces == measured.transferred.broken_faces && g.transferred.max < measured.transferred.max)))
+    rounds = 0;
+  nlohmann::json r = {{"kept", rounds > 0},
+                      {"recut_faces", recut},
+                      {"split_neighbours", neighbours},
+                      {"relabelled_faces", relabelled},
+                      {"refused_faces", refused},
+                      {"given_back", given_back},
+                      {"rounds_kept", rounds},
+                      {"broken_faces", {{"before", measured.transferred.broken_faces}, {"after", g.transferred.broken_faces}}},
+                      {"max_texels", {{"before", measured.transferred.max}, {"after", g.transferred.max}}}};
+  if (rounds > 0) r["smallest_angle_degrees"] = smallest_angle;
+  r["seconds"] = seconds_since(t0);
+  if (rounds == 0) {
+    report["recut"] = std::move(r);
+    return std::nullopt;
+  }
+  VerifiedPart verified = save_verified(part);
+  part.result = {next.points, next.triangles};
+  if (!verify_part(part, options.run_tetgen, tetgen_seconds)) {
+    r["dropped"] = "not simulation ready (" + part.failures.front() + ")";
+    r["kept"] = false;
+    restore_verified(part, std::move(verified));
+    report["recut"] = std::move(r);
+    return std::nullopt;
+  }
+  report["recut"] = std::move(r);
+  s = std::move(next);
+  return g;
+}
+
 /// The faces of a surface whose UV triangles the figures found flipped against the source face
 /// they were judged against (not finer than a texel, not created surface) take that face's map,
 /// or a neighbouring one's of its chart (uv::take_source_face_maps), where it moves no corner by
@@ -1558,6 +1657,8 @@ void transfer_part_uvs(Part& part, uv::TransferMode mode, const Mesh& tri, const
               measured = std::move(bisected);
             if (auto mended = split_off_chart_faces(part, atlas, s, *measured, fo, voxel, options, tetgen_seconds, j["cut"]))
               measured = std::move(mended);
+            if (auto recut = recut_broken_faces(part, atlas, s, *measured, fo, voxel, options, tetgen_seconds, j["cut"]))
+              measured = std::move(recut);
             move_onto_source();
             align_with_creases();
           }

@@ -1,0 +1,423 @@
+#include "simready/uv/recut.hpp"
+
+#include "simready/uv/source_atlas.hpp"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <map>
+#include <stdexcept>
+#include <utility>
+
+namespace simready::uv {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+double cross2(const Vec2& a, const Vec2& b) { return a.x() * b.y() - a.y() * b.x(); }
+
+/// A corner of a clipped piece in the face's plane: a face corner, a point on a face edge (edge k
+/// runs from corner k to corner k + 1) or a point inside.
+struct ClipVertex {
+  Vec2 p;
+  int corner = -1;
+  int edge = -1;
+};
+
+/// A convex piece of the face; along[i] is the face edge the piece's edge i (from v[i] to
+/// v[i + 1]) runs along, -1 inside the face.
+struct ClipPolygon {
+  std::vector<ClipVertex> v;
+  std::vector<int> along;
+};
+
+/// The part of \p poly left of the directed line a -> b (one step of Sutherland-Hodgman).
+ClipPolygon clip(const ClipPolygon& poly, const Vec2& a, const Vec2& b) {
+  ClipPolygon out;
+  const Vec2 d = b - a;
+  const std::size_t n = poly.v.size();
+  for (std::size_t i = 0; i < n; ++i) {
+    const ClipVertex &c = poly.v[i], &next = poly.v[(i + 1) % n];
+    const int along = poly.along[i];
+    const double dc = cross2(d, c.p - a), dn = cross2(d, next.p - a);
+    auto crossing = [&] {
+      ClipVertex x;
+      x.p = c.p + dc / (dc - dn) * (next.p - c.p);
+      x.edge = along;
+      return x;
+    };
+    if (dc >= 0) {
+      out.v.push_back(c);
+      out.along.push_back(along);
+      if (dn < 0) {
+        out.v.push_back(crossing());
+        out.along.push_back(-1);
+      }
+    } else if (dn >= 0) {
+      out.v.push_back(crossing());
+      out.along.push_back(along);
+    }
+  }
+  return out;
+}
+
+double polygon_area(const std::vector<Vec2>& p) {
+  double a = 0;
+  for (std::size_t i = 0; i < p.size(); ++i) a += cross2(p[i], p[(i + 1) % p.size()]);
+  return 0.5 * a;
+}
+
+double smallest_angle(const Vec2& a, const Vec2& b, const Vec2& c) {
+  auto at = [](const Vec2& o, const Vec2& x, const Vec2& y) {
+    return std::atan2(std::abs(cross2(x - o, y - o)), (x - o).dot(y - o));
+  };
+  return std::min({at(a, b, c), at(b, c, a), at(c, a, b)});
+}
+
+/// A point of the re-cut face: a corner, a point on edge `edge` at `param` from its start, or a
+/// point inside.
+struct FacePoint {
+  Vec2 p;
+  int corner = -1;
+  int edge = -1;
+  double param = 0;
+};
+
+/// The re-cut of one face, in its plane.
+struct FaceCut {
+  std::vector<FacePoint> points;             ///< the three corners first
+  std::vector<std::array<int, 3>> triangles;  ///< into points, counter-clockwise
+  std::vector<Index> host;                    ///< per triangle: its source triangle
+};
+
+/// Tiles the face (c2: its corners in its plane, counter-clockwise) by \p pieces (per source
+/// triangle, its clipped polygon). \return false when they do not tile it cleanly.
+bool triangulate_pieces(const std::array<Vec2, 3>& c2, const std::vector<std::pair<Index, ClipPolygon>>& pieces,
+                        double weld, FaceCut& cut) {
+  cut.points.clear();
+  for (int k = 0; k < 3; ++k) cut.points.push_back({c2[k], k, -1, 0});
+  auto place = [&](const ClipVertex& v) -> int {
+    if (v.corner >= 0) return v.corner;
+    int k = v.edge;
+    if (k < 0) {  // inside: onto an edge it nearly lies on
+      double best = weld;
+      for (int e = 0; e < 3; ++e) {
+        const Vec2 d = c2[(e + 1) % 3] - c2[e];
+        const double dist = std::abs(cross2(d, v.p - c2[e])) / d.norm();
+        if (dist < best) best = dist, k = e;
+      }
+    }
+    if (k >= 0) {
+      const Vec2 d = c2[(k + 1) % 3] - c2[k];
+      const double len = d.norm();
+      const double s = std::clamp((v.p - c2[k]).dot(d) / (len * len), 0.0, 1.0);
+      if (s * len < weld) return k;
+      if ((1 - s) * len < weld) return (k + 1) % 3;
+      for (std::size_t i = 3; i < cut.points.size(); ++i)
+        if (cut.points[i].edge == k && std::abs(cut.points[i].param - s) * len < weld) return static_cast<int>(i);
+      cut.points.push_back({c2[k] + s * d, -1, k, s});
+      return static_cast<int>(cut.points.size() - 1);
+    }
+    for (std::size_t i = 3; i < cut.points.size(); ++i)
+      if (cut.points[i].edge < 0 && (cut.points[i].p - v.p).norm() < weld) return static_cast<int>(i);
+    cut.points.push_back({v.p, -1, -1, 0});
+    return static_cast<int>(cut.points.size() - 1);
+  };
+  const double face_area = 0.5 * cross2(c2[1] - c2[0], c2[2] - c2[0]);
+  const double min_area = 1e-9 * face_area;
+  cut.triangles.clear();
+  cut.host.clear();
+  for (const auto& [q, poly] : pieces) {
+    std::vector<int> ring;
+    for (const ClipVertex& v : poly.v) {
+      const int i = place(v);
+      if (ring.empty() || ring.back() != i) ring.push_back(i);
+    }
+    while (ring.size() > 1 && ring.front() == ring.back()) ring.pop_back();
+    if (ring.size() < 3) continue;
+    std::vector<Vec2> at;
+    for (int i : ring) at.push_back(cut.points[i].p);
+    if (polygon_area(at) < min_area) continue;  // welded flat
+    // A fan from the corner that gives its triangles the largest smallest angle.
+    const std::size_t m = ring.size();
+    int apex = -1;
+    double best = -1;
+    for (std::size_t a = 0; a < m; ++a) {
+      double worst = kPi;
+      for (std::size_t i = 1; i + 1 < m && worst > 0; ++i) {
+        const Vec2 &x = at[a], &y = at[(a + i) % m], &z = at[(a + i + 1) % m];
+        worst = cross2(y - x, z - x) > 2 * min_area ? std::min(worst, smallest_angle(x, y, z)) : -1;
+      }
+      if (worst > best) best = worst, apex = static_cast<int>(a);
+    }
+    if (best <= 0) return false;
+    for (std::size_t i = 1; i + 1 < m; ++i) {
+      cut.triangles.push_back({ring[apex], ring[(apex + i) % m], ring[(apex + i + 1) % m]});
+      cut.host.push_back(q);
+    }
+  }
+  // A tiling: the triangles' area is the face's, every inner edge is met once each way, and the
+  // boundary edges run from point to point along the face's edges.
+  double area = 0;
+  std::map<std::pair<int, int>, int> directed;
+  for (const auto& g : cut.triangles) {
+    area += 0.5 * cross2(cut.points[g[1]].p - cut.points[g[0]].p, cut.points[g[2]].p - cut.points[g[0]].p);
+    for (int k = 0; k < 3; ++k) ++directed[{g[k], g[(k + 1) % 3]}];
+  }
+  if (std::abs(area - face_area) > 1e-6 * face_area) return false;
+  auto on_edge = [&](int i, int k) {
+    const FacePoint& p = cut.points[i];
+    return p.corner == k || p.corner == (k + 1) % 3 || p.edge == k;
+  };
+  std::size_t boundary = 0;
+  for (const auto& [e, count] : directed) {
+    if (count != 1) return false;
+    bool along = false;
+    for (int k = 0; k < 3; ++k) along = along || (on_edge(e.first, k) && on_edge(e.second, k));
+    const bool reverse = directed.count({e.second, e.first}) > 0;
+    if (along == reverse) return false;
+    boundary += along;
+  }
+  std::size_t expected = 0;
+  for (int k = 0; k < 3; ++k) {
+    std::vector<std::pair<double, int>> chain = {{0.0, k}, {1.0, (k + 1) % 3}};
+    for (std::size_t i = 3; i < cut.points.size(); ++i)
+      if (cut.points[i].edge == k) chain.emplace_back(cut.points[i].param, static_cast<int>(i));
+    std::sort(chain.begin(), chain.end());
+    for (std::size_t i = 0; i + 1 < chain.size(); ++i)
+      if (!directed.count({chain[i].second, chain[i + 1].second})) return false;
+    expected += chain.size() - 1;
+  }
+  return boundary == expected;
+}
+
+/// Barycentric coordinates of \p x in the triangle (a, b, c) of the plane.
+Vec3 barycentric2(const Vec2& x, const Vec2& a, const Vec2& b, const Vec2& c) {
+  const double whole = cross2(b - a, c - a);
+  const double u = cross2(c - b, x - b) / whole, v = cross2(a - c, x - c) / whole;
+  return {u, v, 1 - u - v};
+}
+
+}  // namespace
+
+RecutResult recut_faces(const SourceAtlas& atlas, UVSurface& s, const std::vector<Index>& faces,
+                        const RecutOptions& options) {
+  if (!(options.tolerance > 0)) throw std::invalid_argument("recut_faces: the tolerance must be positive");
+  RecutResult result;
+  auto& P = s.points;
+  auto& T = s.triangles;
+  const std::size_t nt = T.size();
+  auto key = [](Index a, Index b) { return std::make_pair(std::min(a, b), std::max(a, b)); };
+  // The triangles on both sides of every edge of a listed face.
+  std::map<std::pair<Index, Index>, std::array<Index, 2>> sides;
+  for (const Index t : faces)
+    for (int k = 0; k < 3 && t < nt; ++k) sides.try_emplace(key(T[t][k], T[t][(k + 1) % 3]), std::array<Index, 2>{kNone, kNone});
+  for (Index t = 0; t < nt; ++t)
+    for (int k = 0; k < 3; ++k)
+      if (auto it = sides.find(key(T[t][k], T[t][(k + 1) % 3])); it != sides.end())
+        it->second[it->second[0] == kNone ? 0 : 1] = t;
+  std::vector<char> touched(nt, 0);
+  result.origin.assign(nt, kNone);
+  result.split_across.assign(nt, 0);
+  const double min_cos = std::cos(options.max_turn_degrees * kPi / 180);
+  std::vector<Index> near;
+  for (const Index t : faces) {
+    if (t >= nt || touched[t] || !s.has_uv(t) || s.created[t] || s.chart[t] == kNone) continue;
+    const Triangle f = T[t];
+    std::array<Index, 3> across{};
+    bool free = true;
+    for (int k = 0; k < 3; ++k) {
+      const auto& two = sides.at(key(f[k], f[(k + 1) % 3]));
+      across[k] = two[0] == t ? two[1] : two[0];
+      free = free && (across[k] == kNone || !touched[across[k]]);
+    }
+    if (!free) continue;
+    const Vec3 A = P[f[0]], B = P[f[1]], C = P[f[2]];  // copies: new points are appended to P
+    if (!((B - A).cross(C - A).norm() > 0)) continue;
+    const Vec3 n = (B - A).cross(C - A).normalized();
+    const Vec3 e1 = (B - A).normalized(), e2 = n.cross(e1);
+    auto to_plane = [&](const Vec3& x) { return Vec2((x - A).dot(e1), (x - A).dot(e2)); };
+    const std::array<Vec2, 3> c2 = {Vec2(0, 0), to_plane(B), to_plane(C)};
+    const double face_area = 0.5 * cross2(c2[1], c2[2]);
+    const Vec3 centroid = (A + B + C) / 3;
+    const double reach = std::max({(A - centroid).norm(), (B - centroid).norm(), (C - centroid).norm()});
+    const double shortest = std::min({(B - A).norm(), (C - B).norm(), (A - C).norm()});
+    near.clear();
+    atlas.hosts_within(centroid, reach + options.tolerance, near);
+    std::sort(near.begin(), near.end());
+    std::vector<std::pair<Index, ClipPolygon>> pieces;
+    std::vector<std::array<Vec2, 3>> host_corners;
+    for (const Index q : near) {
+      const Vec3& nq = atlas.normal(q);
+      if (nq.dot(n) < min_cos) continue;
+      const Triangle& Q = atlas.triangles()[q];
+      const std::array<Vec2, 3> q2 = {to_plane(atlas.points()[Q[0]]), to_plane(atlas.points()[Q[1]]),
+                                      to_plane(atlas.points()[Q[2]])};
+      if (!(cross2(q2[1] - q2[0], q2[2] - q2[0]) > 0)) continue;
+      ClipPolygon poly;
+      for (int k = 0; k < 3; ++k) {
+        poly.v.push_back({c2[k], k, -1});
+        poly.along.push_back(k);
+      }
+      for (int k = 0; k < 3 && !poly.v.empty(); ++k) poly = clip(poly, q2[k], q2[(k + 1) % 3]);
+      if (poly.v.size() < 3) continue;
+      std::vector<Vec2> at;
+      for (const auto& v : poly.v) at.push_back(v.p);
+      if (!(polygon_area(at) > 0)) continue;
+      // Over its piece the source triangle lies near the face's plane (along the face's normal).
+      bool close = true;
+      for (const Vec2& x : at) {
+        const Vec3 X = A + x.x() * e1 + x.y() * e2;
+        close = close && std::abs((atlas.points()[Q[0]] - X).dot(nq) / n.dot(nq)) <= options.tolerance;
+      }
+      if (!close) continue;
+      pieces.emplace_back(q, std::move(poly));
+      host_corners.push_back(q2);
+    }
+    if (pieces.empty()) {
+      ++result.refused;
+      continue;
+    }
+    if (pieces.size() == 1) {  // wholly over one source triangle: its map
+      const Index q = pieces[0].first;
+      std::vector<Vec2> at;
+      for (const auto& v : pieces[0].second.v) at.push_back(v.p);
+      if (std::abs(polygon_area(at) - face_area) > 1e-6 * face_area) {
+        ++result.refused;
+        continue;
+      }
+      if (!atlas.has_uv(q)) continue;
+      for (int k = 0; k < 3; ++k) {
+        const Vec3 w = barycentric2(c2[k], host_corners[0][0], host_corners[0][1], host_corners[0][2]);
+        s.uvs[t][k] = w[0] * atlas.corner_uvs(q)[0] + w[1] * atlas.corner_uvs(q)[1] + w[2] * atlas.corner_uvs(q)[2];
+      }
+      s.chart[t] = atlas.chart(q);
+      result.origin[t] = t;
+      touched[t] = 1;
+      ++result.relabelled;
+      continue;
+    }
+    FaceCut cut;
+    if (!triangulate_pieces(c2, pieces, options.weld_fraction * shortest, cut)) {
+      ++result.refused;
+      continue;
+    }
+    // Points on an edge split the face across it too, where it runs the edge the other way (an
+    // open edge, or a face across turned the other way: left as it was).
+    std::array<int, 3> across_corner = {-1, -1, -1};  // where the face across starts the edge
+    for (int k = 0; k < 3; ++k)
+      if (across[k] != kNone)
+        for (int i = 0; i < 3; ++i)
+          if (T[across[k]][i] == f[(k + 1) % 3] && T[across[k]][(i + 1) % 3] == f[k]) across_corner[k] = i;
+    bool open = false;
+    for (std::size_t i = 3; i < cut.points.size(); ++i)
+      open = open || (cut.points[i].edge >= 0 && across_corner[cut.points[i].edge] < 0);
+    if (open) {
+      ++result.refused;
+      continue;
+    }
+    std::map<Index, std::size_t> piece_of;
+    for (std::size_t i = 0; i < pieces.size(); ++i) piece_of[pieces[i].first] = i;
+    // The new points: on an edge exactly on it, inside on the face's plane.
+    std::vector<Index> point(cut.points.size());
+    for (std::size_t i = 0; i < cut.points.size(); ++i) {
+      const FacePoint& p = cut.points[i];
+      if (p.corner >= 0) {
+        point[i] = f[p.corner];
+        continue;
+      }
+      point[i] = static_cast<Index>(P.size());
+      P.push_back(p.edge >= 0 ? Vec3(P[f[p.edge]] + p.param * (P[f[(p.edge + 1) % 3]] - P[f[p.edge]]))
+                              : Vec3(A + p.p.x() * e1 + p.p.y() * e2));
+    }
+    auto add = [&](Index at, const Triangle& g, const std::array<Vec2, 3>& uv, Index chart, char created, bool across_edge) {
+      if (at == kNone) {
+        at = static_cast<Index>(T.size());
+        T.emplace_back();
+        s.uvs.emplace_back();
+        s.chart.emplace_back();
+        s.created.emplace_back();
+        result.origin.emplace_back();
+        result.split_across.emplace_back();
+        touched.emplace_back();
+      }
+      T[at] = g;
+      s.uvs[at] = uv;
+      s.chart[at] = chart;
+      s.created[at] = created;
+      result.origin[at] = t;
+      result.split_across[at] = across_edge;
+      touched[at] = 1;
+    };
+    // The face's pieces, each with its own source triangle's map.
+    for (std::size_t i = 0; i < cut.triangles.size(); ++i) {
+      const Index q = cut.host[i];
+      const auto& q2 = host_corners[piece_of.at(q)];
+      std::array<Vec2, 3> uv;
+      Triangle g;
+      for (int k = 0; k < 3; ++k) {
+        const int v = cut.triangles[i][k];
+        g[k] = point[v];
+        const Vec3 w = barycentric2(cut.points[v].p, q2[0], q2[1], q2[2]);
+        uv[k] = atlas.has_uv(q) ? Vec2(w[0] * atlas.corner_uvs(q)[0] + w[1] * atlas.corner_uvs(q)[1] +
+                                       w[2] * atlas.corner_uvs(q)[2])
+                                : Vec2(std::nan(""), std::nan(""));
+      }
+      add(i == 0 ? t : kNone, g, uv, atlas.chart(q), s.created[t], false);
+    }
+    // The faces across: split at the points on their edge, their UVs linear along it as before.
+    for (int k = 0; k < 3; ++k) {
+      std::vector<std::pair<double, int>> on;
+      for (std::size_t i = 3; i < cut.points.size(); ++i)
+        if (cut.points[i].edge == k) on.emplace_back(cut.points[i].param, static_cast<int>(i));
+      const Index u = across[k];
+      if (u == kNone) continue;
+      touched[u] = 1;
+      if (on.empty()) continue;
+      std::sort(on.begin(), on.end());
+      const Triangle g = T[u];
+      const std::array<Vec2, 3> guv = s.uvs[u];
+      const int ku = across_corner[k];
+      // u runs the edge from f[k + 1] to f[k]: its points in decreasing parameter.
+      const Vec2 &uv_start = guv[(ku + 1) % 3], &uv_end = guv[ku];  // u's UVs at f[k] and f[k + 1]
+      std::vector<std::pair<Index, Vec2>> chain = {{g[ku], guv[ku]}};
+      for (auto it = on.rbegin(); it != on.rend(); ++it)
+        chain.emplace_back(point[it->second], Vec2(uv_start + it->first * (uv_end - uv_start)));
+      chain.emplace_back(g[(ku + 1) % 3], guv[(ku + 1) % 3]);
+      const Index w = g[(ku + 2) % 3];
+      const Vec2 w_uv = guv[(ku + 2) % 3];
+      const Index chart = s.chart[u];
+      const char u_created = s.created[u];
+      for (std::size_t i = 0; i + 1 < chain.size(); ++i)
+        add(i == 0 ? u : kNone, {chain[i].first, chain[i + 1].first, w}, {chain[i].second, chain[i + 1].second, w_uv}, chart,
+            u_created, true);
+      ++result.neighbours;
+    }
+    ++result.faces;
+  }
+  if (result.faces + result.relabelled > 0) {
+    // Seams: edges between charts, and edges whose ends the two triangles give different UVs.
+    std::map<std::pair<Index, Index>, std::array<Index, 2>> two;
+    for (Index t = 0; t < T.size(); ++t)
+      for (int k = 0; k < 3; ++k) {
+        auto& slot = two.try_emplace(key(T[t][k], T[t][(k + 1) % 3]), std::array<Index, 2>{kNone, kNone}).first->second;
+        slot[slot[0] == kNone ? 0 : 1] = t;
+      }
+    auto uv_at = [&](Index t, Index v) {
+      for (int k = 0; k < 3; ++k)
+        if (T[t][k] == v) return s.uvs[t][k];
+      return s.uvs[t][0];
+    };
+    s.seam_edges.clear();
+    for (const auto& [e, tt] : two) {
+      if (tt[1] == kNone) continue;
+      bool seam = s.chart[tt[0]] != s.chart[tt[1]];
+      for (const Index v : {e.first, e.second})
+        seam = seam || (uv_at(tt[0], v) - uv_at(tt[1], v)).norm() > 1e-9;
+      if (seam) s.seam_edges.push_back(e);
+    }
+  }
+  return result;
+}
+
+}  // namespace simready::uv

@@ -1,0 +1,65 @@
+// A local re-cut of single faces of a cut surface: each face tiled by the source triangles
+// under it.
+//
+// The cut (Algorithm 1 of the paper, cut_along_seams) finds seams by bisection along the target's
+// edges and the off-chart split mends a face that strays over one seam; where several charts
+// meet under one face (a junction of three or more: on sofa_teeth, whose charts are single
+// triangles, every source vertex is one) a face can still span three charts, its corners each in
+// a different pair of them, and its UVs, from one chart's map, run hundreds of texels off over
+// the others. Here such a face is cut by the source itself: the source triangles under it,
+// projected onto its plane, clip it into convex pieces (Sutherland and Hodgman's polygon
+// clipping, "Reentrant polygon clipping", CACM 17(1), 1974), each piece is triangulated and
+// takes the affine map of its own source triangle (the same-host-primitive rule of the paper),
+// and the faces across its edges are split at the points the pieces put there, keeping their
+// own UVs (linear along the edge, so their map does not change). New points lie on the face, so
+// the surface's positions, volume, distance and intersections do not change.
+#pragma once
+
+#include "simready/uv/transfer.hpp"
+
+#include <cstddef>
+#include <vector>
+
+namespace simready::uv {
+
+struct RecutOptions {
+  /// Source triangles count as under the face where they lie within this distance of its plane
+  /// (along its normal) over their piece. Required (> 0); about half a voxel.
+  double tolerance = 0;
+  /// Piece corners closer than this fraction of the face's shortest edge to a face corner, to a
+  /// face edge or to each other are one point (no needles from near-coincident seams).
+  double weld_fraction = 0.05;
+  /// Source triangles turned more than this from the face are not under it (the far wall of a
+  /// thin part, a crease's other side).
+  double max_turn_degrees = 60;
+};
+
+struct RecutResult {
+  std::size_t faces = 0;       ///< faces re-cut
+  std::size_t neighbours = 0;  ///< faces split because a re-cut face put points on their edge
+  std::size_t relabelled = 0;  ///< faces wholly over one source triangle, given its map (not split)
+  std::size_t refused = 0;     ///< faces the source under them did not tile cleanly (left as they were)
+  /// Per triangle of the surface on return: the candidate face whose re-cut made or split it
+  /// (kNone: as it was).
+  std::vector<Index> origin;
+  /// Per triangle on return: 1 for the parts of a face split across a re-cut face's edge (their
+  /// UVs as before: an error found in them was there before, in a part the figures' samples of
+  /// the whole face can miss).
+  std::vector<char> split_across;
+};
+
+/// Re-cuts the faces listed in \p faces (triangle indices of \p s, worst first), each replaced by
+/// the pieces the source triangles under it clip it into; a face wholly over one source triangle
+/// takes that triangle's map instead. A face is left as it was and counted refused when the
+/// pieces do not tile it: no source triangle under it, their area short of or beyond its own by
+/// 1e-6 of it, a piece's triangle turned over, a T-junction between pieces, a point on an edge
+/// that is open or whose face across runs it the same way. Faces without UVs or on created surface are skipped, and so is a face next to one
+/// changed already (left for a later call). seam_edges are rebuilt: edges between charts and
+/// edges whose ends their two triangles give different UVs.
+/// \pre s is a cut surface (at most two triangles per edge, a chart per triangle with UVs) and
+///      \p atlas the one that cut it
+/// \throw std::invalid_argument when options.tolerance is not positive
+RecutResult recut_faces(const SourceAtlas& atlas, UVSurface& s, const std::vector<Index>& faces,
+                        const RecutOptions& options);
+
+}  // namespace simready::uv
