@@ -1884,6 +1884,48 @@ TEST(Recut, AFaceWhollyOverAnotherChartTakesItsMapAndOneOverAHoleIsLeftAsItWas) 
   EXPECT_THROW(uv::recut_faces(atlas, s, {0}, uv::RecutOptions{}), std::invalid_argument);
 }
 
+TEST(Recut, WhereTwoLayersOfTheSourceLieUnderAFaceItTakesTheNearerOnesMap) {
+  // Two sheets over the same square, both facing up, 0.004 apart (the outer layers of a pleat,
+  // a sheet doubled), each its own chart; between them two faces, one nearer each layer, each
+  // carrying the other layer's UVs. Both layers lie within the tolerance of both faces and
+  // cover them whole: the nearer one's map is the face's.
+  Mesh m;
+  m.part_names = {"layers"};
+  for (const double z : {0.0, 0.004}) {
+    const Index first = static_cast<Index>(m.points.size());
+    for (int j = 0; j < 2; ++j)
+      for (int i = 0; i < 2; ++i) {
+        m.points.emplace_back(2 * i - 1, 2 * j - 1, z);
+        m.uvs.emplace_back(Vec2(z > 0 ? 0.5 : 0, 0) + Vec2(0.25, 0.25) + 0.2 * Vec2(2 * i - 1, 2 * j - 1));
+      }
+    for (const auto& t : {std::array<Index, 3>{0, 1, 3}, std::array<Index, 3>{0, 3, 2}}) {
+      const Index q[3] = {first + t[0], first + t[1], first + t[2]};
+      m.add_face(q, q, 3, 0, kNone);
+    }
+  }
+  const uv::SourceAtlas atlas(m, {});
+  ASSERT_EQ(atlas.num_charts(), 2u);
+  const Index lower = atlas.chart(atlas.locate(Vec3(0.3, -0.4, -0.001), Vec3::UnitZ()).triangle);
+  const Index upper = atlas.chart(atlas.locate(Vec3(0.3, -0.4, 0.005), Vec3::UnitZ()).triangle);
+  ASSERT_NE(lower, upper);
+  uv::UVSurface s;
+  s.points = {{0.1, -0.5, 0.003}, {0.6, -0.5, 0.003}, {0.6, 0, 0.003}, {0.1, -0.5, 0.001}, {0.6, -0.5, 0.001}, {0.6, 0, 0.001}};
+  add_face_in_chart(s, atlas, {0, 1, 2}, lower);  // nearer the upper layer
+  add_face_in_chart(s, atlas, {3, 4, 5}, upper);  // nearer the lower layer
+  EXPECT_GT(flat_face_error(atlas, s, 0), 100.0);
+  EXPECT_GT(flat_face_error(atlas, s, 1), 100.0);
+  uv::RecutOptions ro;
+  ro.tolerance = 0.01;
+  const uv::RecutResult r = uv::recut_faces(atlas, s, {0, 1}, ro);
+  EXPECT_EQ(r.relabelled, 2u);
+  EXPECT_EQ(r.refused, 0u);
+  ASSERT_EQ(s.triangles.size(), 2u);
+  EXPECT_EQ(s.chart[0], upper);
+  EXPECT_EQ(s.chart[1], lower);
+  EXPECT_LT(flat_face_error(atlas, s, 0), 0.01);
+  EXPECT_LT(flat_face_error(atlas, s, 1), 0.01);
+}
+
 TEST(Textures, SizesOfPngAndJpegAndTheMaterialsThatUseThem) {
   const auto png = image_size(std::string(SIMREADY_EXAMPLES_DIR) + "/capsules_checker.png");
   ASSERT_TRUE(png.has_value());
@@ -2073,7 +2115,11 @@ INSTANTIATE_TEST_SUITE_P(Data, UVCutModel,
                                            CutBounds{"classic_uv/spot_quadrangulated.obj", 0.01, 99.9, 5.0, 0.5, 2.0, 0.0},
                                            CutBounds{"anatomical_uv/sofa_tongue.obj", 0.5, 99.9, 12.0, 0.5, 2.0, 0.0},
                                            CutBounds{"anatomical_uv/makehuman_body_only_EXTRACTED.obj", 0.1, 99.5, 0.4, 0.5, 1e9, 0.15},
-                                           CutBounds{"classic_uv/blub_control_mesh.obj", 0.3, 95.3, 2.0, 2.0, 1e9, 0.7},
+                                           // blub: 0.093% broken (24 faces), 18 flipped
+                                           // before the re-cut took the nearer of two
+                                           // layers of the source under a face (its fins'
+                                           // tips): 0.027% (7), 14 flipped, max 26.3.
+                                           CutBounds{"classic_uv/blub_control_mesh.obj", 0.06, 95.3, 2.0, 2.0, 1e9, 0.1},
                                            // sofa_head: max 90.8 texels (an ear whose surface stage 1
                                            // turned back took UVs 2.3 units off) before a chart's
                                            // closest host was preferred to a farther part of it

@@ -1157,6 +1157,7 @@ std::optional<metrics::UVFidelity> recut_broken_faces(Part& part, const uv::Sour
   uv::UVSurface next = s;
   metrics::UVFidelity g = measured;
   std::size_t recut = 0, neighbours = 0, refused = 0, relabelled = 0, given_back = 0;
+  std::array<std::size_t, 4> refused_why{};  // no source, uncovered, untiled, open edge
   double smallest_angle = 180;
   auto bad = [&](const metrics::FaceFidelity& x) { return x.max_error > fo.broken_texels || x.flipped; };
   int rounds = 0;
@@ -1173,7 +1174,13 @@ std::optional<metrics::UVFidelity> recut_broken_faces(Part& part, const uv::Sour
     for (int attempt = 0; attempt < 3 && !clean && !candidates.empty(); ++attempt) {
       trial = next;
       done = uv::recut_faces(atlas, trial, candidates, ro);
-      if (attempt == 0) refused += done.refused;  // the faces the source under them does not tile
+      if (attempt == 0) {  // the faces the source under them does not tile
+        refused += done.refused;
+        refused_why[0] += done.refused_no_source;
+        refused_why[1] += done.refused_uncovered;
+        refused_why[2] += done.refused_untiled;
+        refused_why[3] += done.refused_open_edge;
+      }
       if (done.faces + done.relabelled == 0) break;
       h = metrics::measure_uv_fidelity(atlas, trial, fo);
       // A re-cut stays when none of its pieces is broken or flipped. The faces split across its
@@ -1208,6 +1215,11 @@ std::optional<metrics::UVFidelity> recut_broken_faces(Part& part, const uv::Sour
                       {"split_neighbours", neighbours},
                       {"relabelled_faces", relabelled},
                       {"refused_faces", refused},
+                      {"refused_why",
+                       {{"no_source", refused_why[0]},
+                        {"uncovered", refused_why[1]},
+                        {"untiled", refused_why[2]},
+                        {"open_edge", refused_why[3]}}},
                       {"given_back", given_back},
                       {"rounds_kept", rounds},
                       {"broken_faces", {{"before", measured.transferred.broken_faces}, {"after", g.transferred.broken_faces}}},

@@ -245,6 +245,13 @@ RecutResult recut_faces(const SourceAtlas& atlas, UVSurface& s, const std::vecto
     near.clear();
     atlas.hosts_within(centroid, reach + options.tolerance, near);
     std::sort(near.begin(), near.end());
+    struct Candidate {
+      double lift;  ///< the source triangle's largest distance from the face's plane over its piece
+      Index q;
+      ClipPolygon poly;
+      std::array<Vec2, 3> q2;
+    };
+    std::vector<Candidate> candidates;
     std::vector<std::pair<Index, ClipPolygon>> pieces;
     std::vector<std::array<Vec2, 3>> host_corners;
     for (const Index q : near) {
@@ -265,17 +272,55 @@ RecutResult recut_faces(const SourceAtlas& atlas, UVSurface& s, const std::vecto
       for (const auto& v : poly.v) at.push_back(v.p);
       if (!(polygon_area(at) > 0)) continue;
       // Over its piece the source triangle lies near the face's plane (along the face's normal).
-      bool close = true;
+      double lift = 0;
       for (const Vec2& x : at) {
         const Vec3 X = A + x.x() * e1 + x.y() * e2;
-        close = close && std::abs((atlas.points()[Q[0]] - X).dot(nq) / n.dot(nq)) <= options.tolerance;
+        lift = std::max(lift, std::abs((atlas.points()[Q[0]] - X).dot(nq) / n.dot(nq)));
       }
-      if (!close) continue;
-      pieces.emplace_back(q, std::move(poly));
-      host_corners.push_back(q2);
+      if (lift > options.tolerance) continue;
+      candidates.push_back({lift, q, std::move(poly), q2});
+    }
+    // Where layers of the source overlap under the face (a pleat, a sheet doubled within the
+    // tolerance), the nearer one is the face's: a farther triangle keeps only its piece outside
+    // the nearer ones it overlaps (the convex difference: outside each nearer triangle's edge k
+    // and inside its edges before k).
+    std::sort(candidates.begin(), candidates.end(),
+              [](const Candidate& a, const Candidate& b) { return a.lift != b.lift ? a.lift < b.lift : a.q < b.q; });
+    std::vector<std::array<Vec2, 3>> nearer;
+    auto area_of = [](const ClipPolygon& poly) {
+      std::vector<Vec2> at;
+      for (const auto& v : poly.v) at.push_back(v.p);
+      return poly.v.size() >= 3 ? polygon_area(at) : 0.0;
+    };
+    for (Candidate& c : candidates) {
+      std::vector<ClipPolygon> rest = {std::move(c.poly)};
+      for (const auto& h : nearer) {
+        std::vector<ClipPolygon> outside;
+        for (ClipPolygon& poly : rest) {
+          ClipPolygon common = poly;  // a piece clear of h stays whole (no cuts along h's lines)
+          for (int k = 0; k < 3 && common.v.size() >= 3; ++k) common = clip(common, h[k], h[(k + 1) % 3]);
+          if (!(area_of(common) > 1e-6 * face_area)) {
+            outside.push_back(std::move(poly));
+            continue;
+          }
+          ClipPolygon inside = poly;
+          for (int k = 0; k < 3 && inside.v.size() >= 3; ++k) {
+            ClipPolygon beyond = clip(inside, h[(k + 1) % 3], h[k]);
+            if (area_of(beyond) > 1e-6 * face_area) outside.push_back(std::move(beyond));
+            inside = clip(inside, h[k], h[(k + 1) % 3]);
+          }
+        }
+        rest = std::move(outside);
+      }
+      for (ClipPolygon& poly : rest) {
+        pieces.emplace_back(c.q, std::move(poly));
+        host_corners.push_back(c.q2);
+      }
+      nearer.push_back(c.q2);
     }
     if (pieces.empty()) {
       ++result.refused;
+      ++result.refused_no_source;
       continue;
     }
     if (pieces.size() == 1) {  // wholly over one source triangle: its map
@@ -284,6 +329,7 @@ RecutResult recut_faces(const SourceAtlas& atlas, UVSurface& s, const std::vecto
       for (const auto& v : pieces[0].second.v) at.push_back(v.p);
       if (std::abs(polygon_area(at) - face_area) > 1e-6 * face_area) {
         ++result.refused;
+        ++result.refused_uncovered;
         continue;
       }
       if (!atlas.has_uv(q)) continue;
@@ -300,6 +346,7 @@ RecutResult recut_faces(const SourceAtlas& atlas, UVSurface& s, const std::vecto
     FaceCut cut;
     if (!triangulate_pieces(c2, pieces, options.weld_fraction * shortest, cut)) {
       ++result.refused;
+      ++result.refused_untiled;
       continue;
     }
     // Points on an edge split the face across it too, where it runs the edge the other way (an
@@ -314,6 +361,7 @@ RecutResult recut_faces(const SourceAtlas& atlas, UVSurface& s, const std::vecto
       open = open || (cut.points[i].edge >= 0 && across_corner[cut.points[i].edge] < 0);
     if (open) {
       ++result.refused;
+      ++result.refused_open_edge;
       continue;
     }
     std::map<Index, std::size_t> piece_of;

@@ -39,6 +39,11 @@ struct RecutResult {
   std::size_t neighbours = 0;  ///< faces split because a re-cut face put points on their edge
   std::size_t relabelled = 0;  ///< faces wholly over one source triangle, given its map (not split)
   std::size_t refused = 0;     ///< faces the source under them did not tile cleanly (left as they were)
+  /// The refused by why: no source triangle near the face's plane and turned less than
+  /// max_turn_degrees under it (`no_source`), one such triangle covering only part of it
+  /// (`uncovered`), pieces that do not tile it (`untiled`), a point on an edge without a face
+  /// across running it the other way (`open_edge`).
+  std::size_t refused_no_source = 0, refused_uncovered = 0, refused_untiled = 0, refused_open_edge = 0;
   /// Per triangle of the surface on return: the candidate face whose re-cut made or split it
   /// (kNone: as it was).
   std::vector<Index> origin;
@@ -50,12 +55,15 @@ struct RecutResult {
 
 /// Re-cuts the faces listed in \p faces (triangle indices of \p s, worst first), each replaced by
 /// the pieces the source triangles under it clip it into; a face wholly over one source triangle
-/// takes that triangle's map instead. A face is left as it was and counted refused when the
-/// pieces do not tile it: no source triangle under it, their area short of or beyond its own by
-/// 1e-6 of it, a piece's triangle turned over, a T-junction between pieces, a point on an edge
-/// that is open or whose face across runs it the same way. Faces without UVs or on created surface are skipped, and so is a face next to one
-/// changed already (left for a later call). seam_edges are rebuilt: edges between charts and
-/// edges whose ends their two triangles give different UVs.
+/// takes that triangle's map instead. Where source triangles under the face overlap (layers of
+/// the source within the tolerance of the face: a pleat, a doubled sheet), the nearer one's
+/// piece stays and one overlapping it is dropped. A face is left as it was and counted refused
+/// (by why, see RecutResult) when the pieces do not tile it: no source triangle under it, their
+/// area short of or beyond its own by 1e-6 of it, a piece's triangle turned over, a T-junction
+/// between pieces, a point on an edge that is open or whose face across runs it the same way.
+/// Faces without UVs or on created surface are skipped, and so is a face next to one changed
+/// already (left for a later call). seam_edges are rebuilt: edges between charts and edges whose
+/// ends their two triangles give different UVs.
 /// \pre s is a cut surface (at most two triangles per edge, a chart per triangle with UVs) and
 ///      \p atlas the one that cut it
 /// \throw std::invalid_argument when options.tolerance is not positive
