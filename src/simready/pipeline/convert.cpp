@@ -1035,6 +1035,19 @@ std::optional<metrics::UVFidelity> bisect_uv_strays(Part& part, const uv::Source
   return f;
 }
 
+/// Gives the part \p surface's triangles and verifies it; where it does not verify, the part is
+/// as it was again (surface and verification) and \p record["dropped"] says why.
+/// \return whether it verified
+bool adopt_if_verified(Part& part, const uv::UVSurface& surface, const ConvertOptions& options, double* tetgen_seconds,
+                       nlohmann::json& record) {
+  VerifiedPart verified = save_verified(part);
+  part.result = {surface.points, surface.triangles};
+  if (verify_part(part, options.run_tetgen, tetgen_seconds)) return true;
+  record["dropped"] = "not simulation ready (" + part.failures.front() + ")";
+  restore_verified(part, std::move(verified));
+  return false;
+}
+
 /// The faces of a cut surface that reach off their chart at one corner (the broken ones and all
 /// at seam points), cut along the seam they cross (uv::split_off_chart_corners), in up to four
 /// rounds, each made again without the changes that leave more faces broken or flipped than
@@ -1121,11 +1134,7 @@ std::optional<metrics::UVFidelity> split_off_chart_faces(Part& part, const uv::S
     report["off_chart"] = std::move(r);
     return std::nullopt;
   }
-  VerifiedPart verified = save_verified(part);
-  part.result = {next.points, next.triangles};
-  if (!verify_part(part, options.run_tetgen, tetgen_seconds)) {
-    r["dropped"] = "not simulation ready (" + part.failures.front() + ")";
-    restore_verified(part, std::move(verified));
+  if (!adopt_if_verified(part, next, options, tetgen_seconds, r)) {
     report["off_chart"] = std::move(r);
     return std::nullopt;
   }
@@ -1230,12 +1239,8 @@ std::optional<metrics::UVFidelity> recut_broken_faces(Part& part, const uv::Sour
     report["recut"] = std::move(r);
     return std::nullopt;
   }
-  VerifiedPart verified = save_verified(part);
-  part.result = {next.points, next.triangles};
-  if (!verify_part(part, options.run_tetgen, tetgen_seconds)) {
-    r["dropped"] = "not simulation ready (" + part.failures.front() + ")";
+  if (!adopt_if_verified(part, next, options, tetgen_seconds, r)) {
     r["kept"] = false;
-    restore_verified(part, std::move(verified));
     report["recut"] = std::move(r);
     return std::nullopt;
   }
@@ -1464,15 +1469,11 @@ void transfer_part_uvs(Part& part, uv::TransferMode mode, const Mesh& tri, const
       s = std::move(unmoved);
       return;
     }
-    VerifiedPart verified = save_verified(part);  // the unmoved surface
-    part.result = {s.points, s.triangles};
-    if (verify_part(part, options.run_tetgen, tetgen_seconds)) {
+    if (adopt_if_verified(part, s, options, tetgen_seconds, record)) {
       measured = after ? std::move(*after) : metrics::measure_uv_fidelity(atlas, s, fo);
       return;
     }
-    record["dropped"] = "not simulation ready (" + part.failures.front() + ")";
     s = std::move(unmoved);
-    restore_verified(part, std::move(verified));
   };
   // Then the chords over the source's sharp creases (uv::align_with_creases): kept when the
   // figures find fewer faces outside the density band, the faces it changed are no more often
@@ -1534,13 +1535,7 @@ void transfer_part_uvs(Part& part, uv::TransferMode mode, const Mesh& tri, const
     bool kept = b.density_outside < a.density_outside && changed.broken <= replaced.broken &&
                 changed.flipped <= replaced.flipped && changed.max <= std::max(replaced.max, 0.5) + 1e-3;
     if (kept) {
-      VerifiedPart verified = save_verified(part);
-      part.result = {s.points, s.triangles};
-      kept = verify_part(part, options.run_tetgen, tetgen_seconds);
-      if (!kept) {
-        record["dropped"] = "not simulation ready (" + part.failures.front() + ")";
-        restore_verified(part, std::move(verified));
-      }
+      kept = adopt_if_verified(part, s, options, tetgen_seconds, record);
     }
     record["kept"] = kept;
     record["seconds"] = seconds_since(ta);
