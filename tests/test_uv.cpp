@@ -7,7 +7,7 @@
 #include "simready/metrics/uv_fidelity.hpp"
 #include "simready/pipeline/convert.hpp"
 #include "simready/uv/creases.hpp"
-#include "simready/uv/flipped.hpp"
+#include "simready/uv/source_face_maps.hpp"
 #include "simready/uv/off_chart.hpp"
 #include "simready/uv/onto_source.hpp"
 #include "simready/uv/recut.hpp"
@@ -2010,7 +2010,14 @@ TEST(UVTransfer, BisectionStopsWhereSmallerTrianglesDoNotHelp) {
   EXPECT_GE(refined["rounds_kept"].get<int>(), 1) << refined.dump();
   EXPECT_TRUE(part["uv"]["bend_cuts"]["kept"].get<bool>()) << part["uv"]["bend_cuts"].dump();
   EXPECT_GT(part["uv"]["source_kink_edges"].get<std::size_t>(), 10u);
-  EXPECT_LT(transferred(cut)["broken_faces_percent"].get<double>(), 0.5);
+  // Last, broken and flipped faces that one source face's map serves better take it (93 -> 73
+  // broken measured: 0.29% -> 0.23%, max 17.1 -> 12.5 texels; 74 -> 23 flipped at the step, 47
+  // -> 20 in the end).
+  const auto& one = part["uv"]["cut"]["one_source_face"];
+  EXPECT_TRUE(one["kept"].get<bool>()) << one.dump();
+  EXPECT_LT(one["broken_faces"]["after"].get<double>(), 0.9 * one["broken_faces"]["before"].get<double>()) << one.dump();
+  EXPECT_LT(one["flipped_faces"]["after"].get<double>(), 0.5 * one["flipped_faces"]["before"].get<double>()) << one.dump();
+  EXPECT_LT(transferred(cut)["broken_faces_percent"].get<double>(), 0.3);
   EXPECT_TRUE(cut["total"]["simulation_ready"].get<bool>());
 }
 
@@ -2035,15 +2042,17 @@ TEST(UVTransfer, ASecondCutThatMeetsItselfIsMadeAgainAvoidingItsOwnIntersections
   // since the re-cut it is tiled by the source triangles under it before that), 96.51% with
   // density in [0.5, 2], 1 flipped (62 before the 47 under a texel were counted apart, 15 before
   // the faces over a pleat were judged against the layer they lie over, 11 before 10 of them,
-  // 0.1-3 texel^2, took a source face's map).
+  // 0.1-3 texel^2, took a source face's map; the step bound by the error rather than the move
+  // takes them first now, and leaves the flip step none).
   const auto& t = transferred(r);
   const nlohmann::json& recut = cut["recut"];
   EXPECT_TRUE(recut["kept"].get<bool>()) << recut.dump();
   EXPECT_EQ(recut["broken_faces"]["before"].get<std::size_t>(), 1u);
   EXPECT_EQ(recut["broken_faces"]["after"].get<std::size_t>(), 0u);
   EXPECT_EQ(t["broken_faces"].get<std::size_t>(), 0u);
-  EXPECT_TRUE(cut["flips"]["kept"].get<bool>()) << cut["flips"].dump();
-  EXPECT_GE(cut["flips"]["mended_faces"].get<std::size_t>(), 8u);
+  const nlohmann::json& one = cut["one_source_face"];
+  EXPECT_TRUE(one["kept"].get<bool>()) << one.dump();
+  EXPECT_GE(one["flipped_faces"]["before"].get<int>() - one["flipped_faces"]["after"].get<int>(), 8) << one.dump();
   EXPECT_LE(t["flipped_faces"].get<std::size_t>(), 3u);
   EXPECT_LT(t["texels"]["max"].get<double>(), 4.0);
   EXPECT_GT(t["density_ratio"]["inside_percent"].get<double>(), 96.7);
@@ -2114,12 +2123,33 @@ INSTANTIATE_TEST_SUITE_P(Data, UVCutModel,
                          ::testing::Values(CutBounds{"classic_uv/bob_tri.obj", 0.1, 99.9, 8.0, 0.5, 2.0, 0.0},
                                            CutBounds{"classic_uv/spot_quadrangulated.obj", 0.01, 99.9, 5.0, 0.5, 2.0, 0.0},
                                            CutBounds{"anatomical_uv/sofa_tongue.obj", 0.5, 99.9, 12.0, 0.5, 2.0, 0.0},
-                                           CutBounds{"anatomical_uv/makehuman_body_only_EXTRACTED.obj", 0.1, 99.5, 0.4, 0.5, 1e9, 0.15},
+                                           // body: 9 broken faces (0.018%), max 8.7 before the
+                                           // faces over jumps of the map that the cut left whole
+                                           // took one source face's map: 2 (0.004%), max 5.0;
+                                           // flipped 9 -> 4 (0.008%) with the flipped ones.
+                                           CutBounds{"anatomical_uv/makehuman_body_only_EXTRACTED.obj", 0.01, 99.5, 0.4, 0.5, 8.0, 0.02},
                                            // blub: 0.093% broken (24 faces), 18 flipped
                                            // before the re-cut took the nearer of two
                                            // layers of the source under a face (its fins'
-                                           // tips): 0.027% (7), 14 flipped, max 26.3.
-                                           CutBounds{"classic_uv/blub_control_mesh.obj", 0.06, 95.3, 2.0, 2.0, 1e9, 0.1},
+                                           // tips): 0.027% (7), 14 flipped, max 26.3; with
+                                           // one source face's map over the rims of its
+                                           // fins, 0.004% (1), max 25.3, and 4 flipped
+                                           // (0.016%; 14 before); none broken, max 3.9, since
+                                           // that face is cut by its closest points (smallest
+                                           // angle 3.53 -> 1.66, a piece of it).
+                                           CutBounds{"classic_uv/blub_control_mesh.obj", 0.001, 95.3, 1.5, 2.0, 4.0, 0.03},
+                                           // The milk truck (glTF, three parts): 4 broken
+                                           // faces, max 40.1 texels (chords over its plates
+                                           // thinner than a voxel, wrapped by one chart) before
+                                           // one source face's map served three and the fourth
+                                           // was cut by its closest points: none, max 3.3; p99
+                                           // 0.40, density 98.98%, smallest angle 0.55.
+                                           CutBounds{"classic_uv/CesiumMilkTruck.glb", 0.001, 98.5, 0.4, 0.5, 4.0, 0.01},
+                                           // sofa_raptor: 2 broken faces (max 9.0 texels),
+                                           // chords over its plates thinner than a voxel, before
+                                           // they took one source face's map: none, max 2.9;
+                                           // p99 0.41, density 99.70%, 1 flipped, angle 2.66.
+                                           CutBounds{"broken_uv/sofa_raptor_8kp.obj", 0.001, 99.6, 2.0, 0.5, 4.0, 0.01},
                                            // sofa_head: max 90.8 texels (an ear whose surface stage 1
                                            // turned back took UVs 2.3 units off) before a chart's
                                            // closest host was preferred to a farther part of it
@@ -2133,8 +2163,12 @@ INSTANTIATE_TEST_SUITE_P(Data, UVCutModel,
                                            // legs' creases cut (bend cuts), measured 0.005%
                                            // broken (12 of 265,128 faces; 0.42% before), p99
                                            // 0.74, max 5.5, density 98.03%, 20 flipped, smallest
-                                           // angle 0.046 (the second cut's slivers).
-                                           CutBounds{"broken_uv/assimp_spider/spider.obj", 0.05, 97.5, 0.01, 1.0, 8.0, 0.05}),
+                                           // angle 0.046 (the second cut's slivers); 2 broken
+                                           // (0.0008%), max 4.4, 10 flipped (0.004%; 17 before)
+                                           // since the re-cut runs again last and one source
+                                           // face's map serves faces over jumps of the map and
+                                           // flipped ones.
+                                           CutBounds{"broken_uv/assimp_spider/spider.obj", 0.002, 97.5, 0.01, 1.0, 6.0, 0.01}),
                          [](const auto& info) { return ::simready::test::test_name_from_path(info.param.path); });
 
 TEST(UVTransfer, MakehumanWithHelpersComesOutDisjointWithItsSkinMapped) {
@@ -2157,8 +2191,9 @@ TEST(UVTransfer, MakehumanWithHelpersComesOutDisjointWithItsSkinMapped) {
     const auto& t = p["uv"]["fidelity"]["transferred"];
     EXPECT_GT(t["faces"].get<std::size_t>(), 40000u);
     // Measured: 0.049% broken (0.32% before the jumps inside a chart were cut), 99.56% of the
-    // faces with density in [0.5, 2].
-    EXPECT_LT(t["broken_faces_percent"].get<double>(), 0.15);
+    // faces with density in [0.5, 2]; 0.002% (1 face) since faces over jumps of the map that the
+    // cut left whole take one source face's map.
+    EXPECT_LT(t["broken_faces_percent"].get<double>(), 0.01);
     EXPECT_GT(t["density_ratio"]["inside_percent"].get<double>(), 99.3);
   }
   EXPECT_TRUE(found_body);
@@ -2178,7 +2213,7 @@ TEST(UVTransfer, MakehumanWithHelpersComesOutDisjointWithItsSkinMapped) {
       EXPECT_TRUE(cut["remeshed"].get<bool>());
       ASSERT_TRUE(cut.contains("onto_source"));
       EXPECT_GT(cut["onto_source"]["points_moved"].get<std::size_t>(), 100u);
-      EXPECT_LT(broken, 40u);  // 25 measured
+      EXPECT_LT(broken, 5u);  // 1 measured (25 before one source face's map served the faces over jumps)
     }
     if (p["name"] == "helper-skirt") {  // a thin sheet: 124 broken faces (1.11%) before a chart's
       EXPECT_FALSE(island);             // closest host was preferred to a farther part of it facing
@@ -2248,8 +2283,9 @@ TEST(UVTransfer, KinkCutsHalveTheBrokenFacesOfTheSpidersPrismLeg) {
   const double without = broken(0), with = broken(1);
   // Measured: 1.09% without, 0.53% with (2.3% without before the round on the broken faces only
   // could take three times the triangles; 8.6% and 3.8% before that round; the tip, thinner
-  // than four voxels, and the root keep most).
-  EXPECT_GT(without, 0.8);
+  // than four voxels, and the root keep most); 0.55% and 0.21% since the broken faces that one
+  // source face's map serves take it.
+  EXPECT_GT(without, 0.4);
   EXPECT_LT(with, 0.6 * without);
 }
 
@@ -2281,9 +2317,10 @@ TEST(UVTransfer, BendCutsAlongTheSpidersPrismLegLeaveAFractionOfItsFacesBroken) 
   EXPECT_EQ(pipeline::ConvertOptions{}.uv_bend_texels, 4.0);  // the default
   const double without = broken(0), with = broken(4);
   // Measured: 1.09% without, 0.40% with (2.3% without before the round on the broken faces
-  // only could take three times the triangles).
+  // only could take three times the triangles); 0.55% and 0.16% since the broken faces that one
+  // source face's map serves take it.
   EXPECT_EQ(slits[0], slits[1]) << "bends are counted apart from the source's slits";
-  EXPECT_GT(without, 0.8);
+  EXPECT_GT(without, 0.4);
   EXPECT_LT(with, 0.5 * without);
 }
 
@@ -2459,4 +2496,171 @@ TEST(UVTransfer, CliWritesPerCornerUVsAndAReachableMaterialLibrary) {
   r = run_cli("convert '" + example + "' -o '" + out2 + "' --uv-transfer blender");
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_FALSE(fs::exists(out2));
+}
+
+/// A plate 0.02 thick (top z = 0.01, bottom z = -0.01) whose one chart wraps its rim at x = 1:
+/// the top maps to u = 0.05 + 0.4 x, the rim (0.02 wide) to a strip 0.1 wide, the bottom to
+/// u = 0.55 + 0.4 (1 - x); v = 0.05 + 0.9 y.
+constexpr double kPlateHalfThickness = 0.01;
+Mesh thin_plate() {
+  constexpr double h = kPlateHalfThickness;
+  Mesh m;
+  m.part_names = {"plate"};
+  auto add_point = [&](double x, double y, double z, double u) {
+    m.points.emplace_back(x, y, z);
+    m.uvs.emplace_back(u, 0.05 + 0.9 * y);
+    return static_cast<Index>(m.points.size() - 1);
+  };
+  Index top[3][2], bottom[3][2];
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 2; ++j) {
+      top[i][j] = add_point(0.5 * i, j, h, 0.05 + 0.4 * (0.5 * i));
+      bottom[i][j] = add_point(0.5 * i, j, -h, 0.55 + 0.4 * (1 - 0.5 * i));
+    }
+  auto face = [&](Index a, Index b, Index c) {
+    const Index f[3] = {a, b, c};
+    m.add_face(f, f, 3, 0, kNone);
+  };
+  for (int i = 0; i < 2; ++i) {
+    face(top[i][0], top[i + 1][0], top[i + 1][1]);
+    face(top[i][0], top[i + 1][1], top[i][1]);
+    face(bottom[i][0], bottom[i + 1][1], bottom[i + 1][0]);
+    face(bottom[i][0], bottom[i][1], bottom[i + 1][1]);
+  }
+  face(top[2][0], bottom[2][0], bottom[2][1]);
+  face(top[2][0], bottom[2][1], top[2][1]);
+  return m;
+}
+Vec2 plate_top_uv(const Vec3& x) { return {0.05 + 0.4 * x.x(), 0.05 + 0.9 * x.y()}; }
+Vec2 plate_bottom_uv(const Vec3& x) { return {0.55 + 0.4 * (1 - x.x()), 0.05 + 0.9 * x.y()}; }
+
+TEST(SourceFaceMaps, AFaceOverTheRimOfAThinPlateTakesTheMapOfTheSideItsInsideLiesOver) {
+  // The thin plate. A face where the level set rounded the rim (turned 30 degrees from the top)
+  // has two corners over the top and one just past the plate's middle, projected onto the
+  // bottom: interpolated between them its inside runs ~18 texels off (broken). Its corners lie
+  // within the match tolerance of the top too, so the top's map serves the whole face: it takes
+  // that (the bottom, seen from its back, would turn it over), and the edge it shares with a
+  // neighbour that keeps the bottom's UV at the far corner becomes a seam.
+  const Mesh m = thin_plate();
+  const uv::SourceAtlas atlas(m, {});
+  ASSERT_EQ(atlas.num_charts(), 1u);
+  metrics::UVFidelityOptions fo;
+  fo.texture_width = fo.texture_height = 1024;
+  fo.match_tolerance = 0.01;  // a quarter of a 0.04 voxel
+  // The rounded rim: the plane 0.5 (x - 0.985) + 0.87 z = 0.
+  auto on_rim = [](double x, double y) { return Vec3(x, y, -0.5 / 0.87 * (x - 0.985)); };
+  const Vec3 a = on_rim(0.975, 0.50), c = on_rim(0.982, 0.52), b = on_rim(0.990, 0.51), d = on_rim(0.975, 0.54),
+             e = on_rim(0.978, 0.47);
+  uv::UVSurface target;
+  target.points = {a, b, c, d, e};
+  target.triangles = {{0, 1, 2}, {0, 2, 3}, {1, 0, 4}};
+  ASSERT_GT((b - a).cross(c - a).z(), 0);  // faces up and out, as the rounded rim does
+  // The corners' UVs as the transfer gives them: b's from the bottom, the side its closest point is on.
+  ASSERT_EQ(atlas.normal(atlas.locate(b).triangle).z(), -1.0);
+  auto transferred = [&](Index v) {
+    const Vec3& x = target.points[v];
+    return v == 1 ? plate_bottom_uv(x) : plate_top_uv(x);
+  };
+  for (const Triangle& f : target.triangles) target.uvs.push_back({transferred(f[0]), transferred(f[1]), transferred(f[2])});
+  target.chart = {0, 0, 0};
+  target.created = {0, 0, 0};
+  const metrics::UVFidelity before = metrics::measure_uv_fidelity(atlas, target, fo);
+  EXPECT_GT(before.faces[0].max_error, 15.0);  // broken: over fo.broken_texels (4)
+  EXPECT_LT(before.faces[1].max_error, 0.5);  // wholly over the top
+  const uv::FaceUVError error = [&](Index t, const std::array<Vec2, 3>& uvs) {
+    const Triangle& f = target.triangles[t];
+    const Vec3 n = (target.points[f[1]] - target.points[f[0]]).cross(target.points[f[2]] - target.points[f[0]]).normalized();
+    double worst = 0;
+    for (const Vec3& w : {Vec3(1, 0, 0), Vec3(0, 1, 0), Vec3(0, 0, 1), Vec3(1. / 3, 1. / 3, 1. / 3)})
+      worst = std::max(worst, metrics::sample_error(atlas, w[0] * target.points[f[0]] + w[1] * target.points[f[1]] +
+                                                             w[2] * target.points[f[2]],
+                                                    n, w[0] * uvs[0] + w[1] * uvs[1] + w[2] * uvs[2], fo));
+    return worst;
+  };
+  const uv::UVSurface unchanged = target;
+  EXPECT_EQ(uv::take_best_source_face_maps(atlas, target, {0, 1}, error), std::vector<Index>{0});
+  for (int k = 0; k < 3; ++k) {
+    const Vec3& x = target.points[target.triangles[0][k]];
+    EXPECT_NEAR(target.uvs[0][k].x(), 0.05 + 0.4 * x.x(), 1e-12) << k;
+    EXPECT_NEAR(target.uvs[0][k].y(), 0.05 + 0.9 * x.y(), 1e-12) << k;
+  }
+  EXPECT_EQ(target.uvs[1], unchanged.uvs[1]);
+  EXPECT_EQ(target.uvs[2], unchanged.uvs[2]);
+  const metrics::UVFidelity after = metrics::measure_uv_fidelity(atlas, target, fo);
+  EXPECT_LT(after.faces[0].max_error, 0.5);
+  EXPECT_FALSE(after.faces[0].flipped);
+  // b's UV now differs between the face and the one across a -> b (which kept the bottom's):
+  // that edge is a seam of the output, the one across a -> c (the top's UVs on both) is not.
+  EXPECT_EQ(target.seam_edges, (std::vector<std::pair<Index, Index>>{{0, 1}}));
+}
+
+TEST(Recut, AFaceOverTheRimOfAThinPlateIsCutWhereItsClosestPointsChangeSides) {
+  // The thin plate, and a face steeper over its rim (turned 70 degrees from the top, 110 from
+  // the bottom: a face the figures match against both) from a corner on the top to one on the
+  // bottom, its UVs each side's own at its corners: ~19 texels off in its middle, where it is
+  // 0.01 from both. Cut by its closest points, its part nearer the top takes the top's map and
+  // the part nearer the bottom the bottom's, exactly (the figures find no error); the faces
+  // across the two edges the cut crosses are split at its points, keeping their UVs.
+  const uv::SourceAtlas atlas(thin_plate(), {});
+  metrics::UVFidelityOptions fo;
+  fo.texture_width = fo.texture_height = 1024;
+  fo.match_tolerance = 0.01;
+  const Vec3 normal = Vec3(0.94, 0, 0.34).normalized();
+  auto on_rim = [&](double x, double y) { return Vec3(x, y, -normal.x() / normal.z() * (x - 0.985)); };
+  uv::UVSurface target;
+  target.points = {on_rim(0.9815, 0.50), on_rim(0.9885, 0.51), on_rim(0.983, 0.52), on_rim(0.980, 0.54), on_rim(0.985, 0.48),
+                   on_rim(0.989, 0.535)};
+  target.triangles = {{0, 1, 2}, {0, 2, 3}, {1, 0, 4}, {2, 1, 5}};
+  for (const Triangle& f : target.triangles) {
+    const Vec3& p0 = target.points[f[0]];
+    ASSERT_GT((target.points[f[1]] - p0).cross(target.points[f[2]] - p0).dot(normal), 0);  // one way round
+  }
+  auto corner_uv = [&](Index v) {
+    const Vec3& x = target.points[v];
+    return x.z() < 0 ? plate_bottom_uv(x) : plate_top_uv(x);
+  };
+  for (const Triangle& f : target.triangles) target.uvs.push_back({corner_uv(f[0]), corner_uv(f[1]), corner_uv(f[2])});
+  ASSERT_LT(target.points[1].z(), 0);
+  target.chart.assign(4, 0);
+  target.created.assign(4, 0);
+  const metrics::UVFidelity before = metrics::measure_uv_fidelity(atlas, target, fo);
+  EXPECT_GT(before.faces[0].max_error, 15.0);
+  uv::RecutOptions ro;
+  ro.tolerance = 0.04;
+  ro.max_turn_degrees = 80;
+  ro.closest_point_pieces = false;
+  uv::UVSurface projected = target;
+  const uv::RecutResult by_projection = uv::recut_faces(atlas, projected, {0}, ro);
+  ro.closest_point_pieces = true;
+  // Tried by its closest points first (as the pipeline tries a face whose projected pieces came
+  // out broken).
+  const uv::RecutResult r = uv::recut_faces(atlas, target, {0}, ro, {0});
+  EXPECT_EQ(r.faces, 1u);
+  EXPECT_EQ(r.closest_point, 1u);
+  EXPECT_EQ(r.neighbours, 2u);
+  const metrics::UVFidelity after = metrics::measure_uv_fidelity(atlas, target, fo);
+  std::size_t pieces = 0, over_top = 0;
+  for (std::size_t t = 0; t < target.triangles.size(); ++t) {
+    if (r.origin[t] != 0 || r.split_across[t]) continue;
+    ++pieces;
+    EXPECT_LT(after.faces[t].max_error, 0.01) << t;
+    EXPECT_FALSE(after.faces[t].flipped) << t;
+    const Triangle& f = target.triangles[t];
+    const Vec3 middle = (target.points[f[0]] + target.points[f[1]] + target.points[f[2]]) / 3.0;
+    const bool top = middle.z() > 0;
+    over_top += top;
+    for (int k = 0; k < 3; ++k) {
+      const Vec3& x = target.points[f[k]];
+      EXPECT_LT((target.uvs[t][k] - (top ? plate_top_uv(x) : plate_bottom_uv(x))).norm(), 1e-9) << t << " " << k;
+      EXPECT_LT(std::abs(x.dot(normal) - on_rim(0.985, 0).dot(normal)), 1e-12);  // on the face's plane
+    }
+  }
+  EXPECT_GE(pieces, 2u);
+  EXPECT_GE(over_top, 1u);
+  EXPECT_LT(over_top, pieces);
+  // Projected along the face's normal, the source under it is what it is turned 70 degrees
+  // from: pieces far off.
+  EXPECT_EQ(by_projection.faces, 1u);
+  EXPECT_EQ(by_projection.closest_point, 0u);
+  EXPECT_GT(metrics::measure_uv_fidelity(atlas, projected, fo).transferred.max, 20.0);
 }

@@ -16,11 +16,11 @@
 #include "simready/sdf/level_set.hpp"
 #include "simready/tet/tetgen_check.hpp"
 #include "simready/uv/creases.hpp"
-#include "simready/uv/flipped.hpp"
 #include "simready/uv/off_chart.hpp"
 #include "simready/uv/onto_source.hpp"
 #include "simready/uv/recut.hpp"
 #include "simready/uv/slivers.hpp"
+#include "simready/uv/source_face_maps.hpp"
 #include "simready/uv/transfer.hpp"
 #include "simready/metrics/uv_fidelity.hpp"
 
@@ -34,6 +34,7 @@
 #include <array>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -1143,10 +1144,12 @@ std::optional<metrics::UVFidelity> split_off_chart_faces(Part& part, const uv::S
   return g;
 }
 
-/// The broken faces the earlier steps left (where three or more charts meet under one face), each
-/// tiled by the source triangles under it (uv::recut_faces), worst first, in up to three rounds: a
-/// face any of whose pieces comes out broken or flipped goes back, and the round is made again
-/// without it (up to three tries). Kept when fewer faces are broken in all (or as many with a
+/// The broken faces the earlier steps left (where three or more charts meet under one face; over
+/// the rim of a part thinner than a voxel), each tiled by its closest points or the source
+/// triangles under it (uv::recut_faces), worst first, in up to three rounds: a face any of whose
+/// pieces comes out broken or flipped is tried again by its closest points, then goes back, and
+/// the round is made again without it (up to six tries, the last three only with the faces the
+/// try before re-cut cleanly). Kept when fewer faces are broken in all (or as many with a
 /// smaller largest error), no more flipped, and the surface still verifies (positions do not
 /// change; triangles do). The report's after-figures are the tried ones; "kept" says which.
 /// \pre part.result is s's surface, verified; \p measured is s's fidelity
@@ -1163,10 +1166,12 @@ std::optional<metrics::UVFidelity> recut_broken_faces(Part& part, const uv::Sour
   // under it, turned from them by up to half the crease's angle.
   ro.tolerance = voxel;
   ro.max_turn_degrees = 80;
+  // Slivers sharper than 1.5 degrees made by closest points: worse elements than a few broken texels.
+  ro.min_angle_degrees = 1.5;
   uv::UVSurface next = s;
   metrics::UVFidelity g = measured;
-  std::size_t recut = 0, neighbours = 0, refused = 0, relabelled = 0, given_back = 0;
-  std::array<std::size_t, 4> refused_why{};  // no source, uncovered, untiled, open edge
+  std::size_t recut = 0, neighbours = 0, refused = 0, relabelled = 0, given_back = 0, closest_point = 0;
+  std::array<std::size_t, 5> refused_why{};  // no source, uncovered, untiled, slivers, open edge
   double smallest_angle = 180;
   auto bad = [&](const metrics::FaceFidelity& x) { return x.max_error > fo.broken_texels || x.flipped; };
   int rounds = 0;
@@ -1180,15 +1185,17 @@ std::optional<metrics::UVFidelity> recut_broken_faces(Part& part, const uv::Sour
     uv::RecutResult done;
     metrics::UVFidelity h;
     bool clean = false;
-    for (int attempt = 0; attempt < 3 && !clean && !candidates.empty(); ++attempt) {
+    std::vector<Index> closest_first;  // faces whose projected pieces came out broken or flipped (sorted)
+    for (int attempt = 0; attempt < 6 && !clean && !candidates.empty(); ++attempt) {
       trial = next;
-      done = uv::recut_faces(atlas, trial, candidates, ro);
+      done = uv::recut_faces(atlas, trial, candidates, ro, closest_first);
       if (attempt == 0) {  // the faces the source under them does not tile
         refused += done.refused;
         refused_why[0] += done.refused_no_source;
         refused_why[1] += done.refused_uncovered;
         refused_why[2] += done.refused_untiled;
-        refused_why[3] += done.refused_open_edge;
+        refused_why[3] += done.refused_slivers;
+        refused_why[4] += done.refused_open_edge;
       }
       if (done.faces + done.relabelled == 0) break;
       h = metrics::measure_uv_fidelity(atlas, trial, fo);
@@ -1200,8 +1207,22 @@ std::optional<metrics::UVFidelity> recut_broken_faces(Part& part, const uv::Sour
         if (done.origin[t] != kNone && !done.split_across[t] && bad(h.faces[t])) failed.insert(done.origin[t]);
       clean = failed.empty();
       for (const Index from : failed) {
+        // Tried again by its closest points, then given back.
+        if (!std::binary_search(closest_first.begin(), closest_first.end(), from)) {
+          closest_first.insert(std::upper_bound(closest_first.begin(), closest_first.end(), from), from);
+          continue;
+        }
         candidates.erase(std::remove(candidates.begin(), candidates.end(), from), candidates.end());
         ++given_back;
+      }
+      // From the fourth try on, only the faces this one re-cut cleanly go on (a face refused, or
+      // passed over next to one re-cut, waits for the next round), so that a try is clean.
+      if (!clean && attempt >= 2) {
+        std::set<Index> cut_cleanly;
+        for (std::size_t t = 0; t < trial.triangles.size(); ++t)
+          if (done.origin[t] != kNone && !failed.count(done.origin[t])) cut_cleanly.insert(done.origin[t]);
+        candidates.erase(std::remove_if(candidates.begin(), candidates.end(), [&](Index c) { return !cut_cleanly.count(c); }),
+                         candidates.end());
       }
     }
     if (!clean || h.transferred.flipped_faces > g.transferred.flipped_faces) break;
@@ -1214,6 +1235,7 @@ std::optional<metrics::UVFidelity> recut_broken_faces(Part& part, const uv::Sour
     recut += done.faces;
     neighbours += done.neighbours;
     relabelled += done.relabelled;
+    closest_point += done.closest_point;
   }
   // Kept with fewer broken faces in all, or as many and a smaller largest error.
   if (!(g.transferred.broken_faces < measured.transferred.broken_faces ||
@@ -1223,12 +1245,14 @@ std::optional<metrics::UVFidelity> recut_broken_faces(Part& part, const uv::Sour
                       {"recut_faces", recut},
                       {"split_neighbours", neighbours},
                       {"relabelled_faces", relabelled},
+                      {"by_closest_points", closest_point},
                       {"refused_faces", refused},
                       {"refused_why",
                        {{"no_source", refused_why[0]},
                         {"uncovered", refused_why[1]},
                         {"untiled", refused_why[2]},
-                        {"open_edge", refused_why[3]}}},
+                        {"slivers", refused_why[3]},
+                        {"open_edge", refused_why[4]}}},
                       {"given_back", given_back},
                       {"rounds_kept", rounds},
                       {"broken_faces", {{"before", measured.transferred.broken_faces}, {"after", g.transferred.broken_faces}}},
@@ -1296,6 +1320,116 @@ std::optional<metrics::UVFidelity> mend_flipped_faces(const uv::SourceAtlas& atl
   r["seconds"] = seconds_since(t0);
   report["flips"] = std::move(r);
   if (!kept) return std::nullopt;
+  s = std::move(next);
+  return g;
+}
+
+/// The largest error (texels, as the figures count it: metrics::sample_error) of face t of \p s,
+/// were its corners to take \p uvs, at the points of a barycentric grid of fifths over it (its
+/// corners left out: on seams they match either side; the figures' random samples reach near
+/// the corners too). Samples without source UVs do not count.
+double grid_error(const uv::SourceAtlas& atlas, const uv::UVSurface& s, Index t, const std::array<Vec2, 3>& uvs,
+                  const metrics::UVFidelityOptions& fo) {
+  const Triangle& tri = s.triangles[t];
+  const Vec3 &a = s.points[tri[0]], &b = s.points[tri[1]], &c = s.points[tri[2]];
+  const Vec3 n = (b - a).cross(c - a).normalized();
+  double worst = 0;
+  constexpr int kParts = 5;
+  for (int i = 0; i <= kParts; ++i)
+    for (int k = 0; i + k <= kParts; ++k) {
+      const double x = double(i) / kParts, y = double(k) / kParts, z = 1 - x - y;
+      if (x == 1 || y == 1 || z >= 1 - 1e-12) continue;
+      const Vec2 uv = x * uvs[0] + y * uvs[1] + z * uvs[2];
+      const double e = metrics::sample_error(atlas, x * a + y * b + z * c, n, uv, fo);
+      if (std::isfinite(e)) worst = std::max(worst, e);
+    }
+  return worst;
+}
+
+/// The broken and flipped faces of a surface (on the surface the source has) that one source
+/// face's map serves better (uv::take_best_source_face_maps, judged by the figures' own sample
+/// error over a grid on the face, grid_error). Broken: faces spanning a jump of the
+/// closest-point map inside one chart that the cut did not split (the rim of a part thinner than
+/// a voxel, whose corners project onto opposite sides); a map that comes out newly flipped, or no
+/// better at the figures' samples, goes back. Flipped (against the source face the figures
+/// judged them by; small faces over a closed gap or a fold, whose corners' closest points crossed
+/// over): a map that turns them the way that face does, kept where it comes out unflipped and
+/// its error is no larger than before or than half the broken-face threshold. Kept when no more
+/// faces are broken or flipped and fewer are (or as many and the largest error smaller). UVs
+/// only: the positions, hence the verification, do not change.
+/// \pre \p measured is s's fidelity
+/// \return s's fidelity on return, or none when s is left as it was
+std::optional<metrics::UVFidelity> map_faces_by_one_source_face(const uv::SourceAtlas& atlas, uv::UVSurface& s,
+                                                                const metrics::UVFidelity& measured,
+                                                                const metrics::UVFidelityOptions& fo, nlohmann::json& report) {
+  const auto& before = measured.transferred;
+  if (before.broken_faces + before.flipped_faces == 0 || measured.faces.size() != s.triangles.size()) return std::nullopt;
+  const auto t0 = Clock::now();
+  std::vector<Index> faces;
+  std::vector<char> mend_flip(s.triangles.size(), 0);  // flipped (and not broken): judged by its turn too
+  std::size_t broken = 0, flipped = 0;
+  for (std::size_t t = 0; t < s.triangles.size(); ++t) {
+    if (s.created[t]) continue;
+    const metrics::FaceFidelity& f = measured.faces[t];
+    if (f.max_error > fo.broken_texels) {
+      faces.push_back(static_cast<Index>(t));
+      ++broken;
+    } else if (f.flipped && f.judged_against != kNone) {
+      faces.push_back(static_cast<Index>(t));
+      mend_flip[t] = 1;
+      ++flipped;
+    }
+  }
+  const uv::FaceUVError error = [&](Index t, const std::array<Vec2, 3>& uvs) {
+    const double e = grid_error(atlas, s, t, uvs, fo);
+    if (!mend_flip[t]) return e;
+    // Turned against the judged source face as seen from the face (reversed over its back).
+    const Index h = measured.faces[t].judged_against;
+    const Triangle& f = s.triangles[t];
+    const Vec3 n = (s.points[f[1]] - s.points[f[0]]).cross(s.points[f[2]] - s.points[f[0]]);
+    const bool expected = (atlas.uv_area2(h) > 0) == (atlas.normal(h).dot(n) > 0);
+    return (signed_area2(uvs[0], uvs[1], uvs[2]) > 0) == expected ? e : std::numeric_limits<double>::infinity();
+  };
+  uv::UVSurface next = s;
+  std::vector<Index> changed = uv::take_best_source_face_maps(atlas, next, faces, error);
+  nlohmann::json r = {{"candidates", {{"broken", broken}, {"flipped", flipped}}},
+                      {"broken_faces", {{"before", before.broken_faces}}},
+                      {"flipped_faces", {{"before", before.flipped_faces}}}};
+  const double flip_bound = 0.5 * fo.broken_texels;
+  metrics::UVFidelity g;
+  for (int round = 0; round < 2 && !changed.empty(); ++round) {
+    g = metrics::measure_uv_fidelity(atlas, next, fo);
+    const std::size_t tried = changed.size();
+    changed.erase(std::remove_if(changed.begin(), changed.end(),
+                                 [&](Index t) {
+                                   const metrics::FaceFidelity &now = g.faces[t], &was = measured.faces[t];
+                                   const bool better =
+                                       mend_flip[t] ? !now.flipped && !(now.max_error > std::max<double>(was.max_error, flip_bound))
+                                                    : !(now.flipped && !was.flipped) && now.max_error < was.max_error;
+                                   if (better) return false;
+                                   next.uvs[t] = s.uvs[t];
+                                   return true;
+                                 }),
+                  changed.end());
+    if (changed.size() == tried) break;
+    if (round == 1 || changed.empty()) g = metrics::measure_uv_fidelity(atlas, next, fo);
+  }
+  r["mapped_faces"] = changed.size();
+  const auto& after = g.transferred;
+  const bool kept = !changed.empty() && after.broken_faces <= before.broken_faces && after.flipped_faces <= before.flipped_faces &&
+                    (after.broken_faces < before.broken_faces || after.flipped_faces < before.flipped_faces ||
+                     after.max < before.max);
+  if (!changed.empty()) {
+    r["broken_faces"]["after"] = after.broken_faces;
+    r["flipped_faces"]["after"] = after.flipped_faces;
+    r["max_texels"] = {{"before", before.max}, {"after", after.max}};
+    r["density_outside"] = {{"before", before.density_outside}, {"after", after.density_outside}};
+  }
+  r["kept"] = kept;
+  r["seconds"] = seconds_since(t0);
+  report["one_source_face"] = std::move(r);
+  if (!kept) return std::nullopt;
+  next.seam_edges = uv::seam_edges_of(next);
   s = std::move(next);
   return g;
 }
@@ -1738,22 +1872,7 @@ void transfer_part_uvs(Part& part, uv::TransferMode mode, const Mesh& tri, const
     const auto& faces = measured->faces;
     const std::size_t relabelled = uv::relabel_seam_triangles(
         atlas, s, [&](Index t) { return t < faces.size() && faces[t].max_error > fo.broken_texels; },
-        [&](Index t, const std::array<Vec2, 3>& uvs) {
-          const Triangle& tri = s.triangles[t];
-          const Vec3 &a = s.points[tri[0]], &b = s.points[tri[1]], &c = s.points[tri[2]];
-          const Vec3 n = (b - a).cross(c - a).normalized();
-          double worst = 0;
-          constexpr int kParts = 5;
-          for (int i = 0; i <= kParts; ++i)
-            for (int k = 0; i + k <= kParts; ++k) {
-              const double x = double(i) / kParts, y = double(k) / kParts, z = 1 - x - y;
-              if (x == 1 || y == 1 || z >= 1 - 1e-12) continue;
-              const Vec2 uv = x * uvs[0] + y * uvs[1] + z * uvs[2];
-              const double e = metrics::sample_error(atlas, x * a + y * b + z * c, n, uv, fo);
-              if (std::isfinite(e)) worst = std::max(worst, e);
-            }
-          return worst;
-        });
+        [&](Index t, const std::array<Vec2, 3>& uvs) { return grid_error(atlas, s, t, uvs, fo); });
     j["cut"]["relabelled_seam_triangles"] = relabelled;
     if (relabelled > 0) measured.reset();
   }
@@ -1767,9 +1886,17 @@ void transfer_part_uvs(Part& part, uv::TransferMode mode, const Mesh& tri, const
   uv::flag_created(atlas, s, to.created_distance, true, cut_against);
   j["contact_faces"] = std::count(s.created.begin(), s.created.end(), uv::kCreatedContact);
   part.uv_fidelity = measured && s.created == transfer_flags ? std::move(*measured) : metrics::measure_uv_fidelity(atlas, s, fo);
-  // Last, on the faces these figures count: the flipped ones take a source face's map.
-  if (mode == uv::TransferMode::cut && !j.contains("fallback"))
+  // Last, on the faces these figures count: the broken ones are re-cut, or take the one source
+  // face's map that serves them better, and the flipped ones a source face's map.
+  if (mode == uv::TransferMode::cut && !j.contains("fallback")) {
+    // The re-cut once more: the later steps (the move onto the source, the crease step) and the
+    // flags these figures add leave other faces broken than those it saw.
+    if (auto recut = recut_broken_faces(part, atlas, s, *part.uv_fidelity, fo, voxel, options, tetgen_seconds, j["cut"]["last"]))
+      part.uv_fidelity = std::move(recut);
+    if (auto mapped = map_faces_by_one_source_face(atlas, s, *part.uv_fidelity, fo, j["cut"]))
+      part.uv_fidelity = std::move(mapped);
     if (auto mended = mend_flipped_faces(atlas, s, *part.uv_fidelity, fo, j["cut"])) part.uv_fidelity = std::move(mended);
+  }
   j["fidelity"] = metrics::to_json(*part.uv_fidelity);
   j["fidelity_seconds"] = seconds_since(t1);
   part.uv = std::move(s);

@@ -1,6 +1,7 @@
 #include "simready/uv/recut.hpp"
 
 #include "simready/uv/source_atlas.hpp"
+#include "simready/uv/source_face_maps.hpp"
 
 #include <algorithm>
 #include <array>
@@ -61,6 +62,14 @@ ClipPolygon clip(const ClipPolygon& poly, const Vec2& a, const Vec2& b) {
   return out;
 }
 
+/// The part of \p poly where c0 + g . p >= 0.
+ClipPolygon clip_half_plane(const ClipPolygon& poly, const Vec2& g, double c0) {
+  const double gg = g.squaredNorm();
+  if (!(gg > 0)) return c0 >= 0 ? poly : ClipPolygon{};
+  const Vec2 a = -c0 / gg * g;
+  return clip(poly, a, a + Vec2(g.y(), -g.x()));  // left of the line: g . (p - a) >= 0
+}
+
 double polygon_area(const std::vector<Vec2>& p) {
   double a = 0;
   for (std::size_t i = 0; i < p.size(); ++i) a += cross2(p[i], p[(i + 1) % p.size()]);
@@ -71,6 +80,11 @@ double smallest_angle(const Vec2& a, const Vec2& b, const Vec2& c) {
   auto at = [](const Vec2& o, const Vec2& x, const Vec2& y) {
     return std::atan2(std::abs(cross2(x - o, y - o)), (x - o).dot(y - o));
   };
+  return std::min({at(a, b, c), at(b, c, a), at(c, a, b)});
+}
+
+double smallest_angle3(const Vec3& a, const Vec3& b, const Vec3& c) {
+  auto at = [](const Vec3& o, const Vec3& x, const Vec3& y) { return std::atan2((x - o).cross(y - o).norm(), (x - o).dot(y - o)); };
   return std::min({at(a, b, c), at(b, c, a), at(c, a, b)});
 }
 
@@ -198,10 +212,98 @@ Vec3 barycentric2(const Vec2& x, const Vec2& a, const Vec2& b, const Vec2& c) {
   return {u, v, 1 - u - v};
 }
 
+/// The face (its corners \p c2 in its plane, whose origin is \p A and axes \p e1, \p e2) cut
+/// into the parts closest to each of the source triangles \p near: of the prism over a triangle
+/// (the points whose projection onto its plane falls inside it), the part nearer its plane than
+/// the plane of any other triangle whose prism holds it. Each plane's side is taken at the face's
+/// centroid, so that nearer is a linear test; triangles in one plane (within half a degree and a
+/// thousandth of \p scale) are not compared, their prisms partition it. A part is cut along
+/// another triangle's prism only where that triangle takes some of it (no cuts along lines
+/// nothing is taken at, which would leave T-junctions).
+std::vector<std::pair<Index, ClipPolygon>> closest_point_pieces(const SourceAtlas& atlas, const std::vector<Index>& near,
+                                                                const Vec3& A, const Vec3& e1, const Vec3& e2,
+                                                                const std::array<Vec2, 3>& c2, const Vec3& centroid,
+                                                                double scale) {
+  struct HalfPlane {
+    Vec2 g;
+    double c0;  ///< g . p + c0 >= 0 inside
+  };
+  struct Plane {
+    Index q;
+    Vec3 n;
+    double depth_at_centroid;
+    HalfPlane depth;                 ///< the distance from the plane on the centroid's side, over the face's plane
+    std::array<HalfPlane, 3> prism;  ///< the prism over the triangle, in the face's plane
+  };
+  std::vector<Plane> planes;
+  for (const Index q : near) {
+    const Vec3& nq = atlas.normal(q);
+    if (!(nq.squaredNorm() > 0)) continue;
+    const Triangle& Q = atlas.triangles()[q];
+    const double offset = nq.dot(atlas.points()[Q[0]]);
+    const double side = nq.dot(centroid) - offset < 0 ? -1.0 : 1.0;
+    Plane P{q, nq, side * (nq.dot(centroid) - offset), {side * Vec2(nq.dot(e1), nq.dot(e2)), side * (nq.dot(A) - offset)}, {}};
+    for (int k = 0; k < 3; ++k) {
+      const Vec3 &a = atlas.points()[Q[k]], &b = atlas.points()[Q[(k + 1) % 3]];
+      const Vec3 m = nq.cross(b - a);  // into the triangle (counter-clockwise about its normal)
+      P.prism[k] = {Vec2(m.dot(e1), m.dot(e2)), m.dot(A - a)};
+    }
+    planes.push_back(P);
+  }
+  const double same_turn = std::cos(0.5 * kPi / 180);
+  const double face_area = 0.5 * cross2(c2[1] - c2[0], c2[2] - c2[0]);
+  auto area_of = [](const ClipPolygon& poly) {
+    if (poly.v.size() < 3) return 0.0;
+    std::vector<Vec2> at;
+    for (const auto& v : poly.v) at.push_back(v.p);
+    return polygon_area(at);
+  };
+  const double min_area = 1e-9 * face_area;
+  std::vector<std::pair<Index, ClipPolygon>> out;
+  for (const Plane& P : planes) {
+    ClipPolygon face;
+    for (int k = 0; k < 3; ++k) {
+      face.v.push_back({c2[k], k, -1});
+      face.along.push_back(k);
+    }
+    for (const HalfPlane& h : P.prism) face = clip_half_plane(face, h.g, h.c0);
+    if (!(area_of(face) > min_area)) continue;
+    std::vector<ClipPolygon> rest = {std::move(face)};
+    for (const Plane& O : planes) {
+      if (rest.empty()) break;
+      if (O.q == P.q) continue;
+      if (P.n.dot(O.n) > same_turn && std::abs(O.depth_at_centroid - P.depth_at_centroid) < 1e-3 * scale) continue;
+      const HalfPlane nearer{P.depth.g - O.depth.g, P.depth.c0 - O.depth.c0};  // >= 0 where O's plane is the nearer
+      std::vector<ClipPolygon> kept;
+      for (ClipPolygon& poly : rest) {
+        ClipPolygon inside = poly;
+        for (const HalfPlane& h : O.prism) inside = clip_half_plane(inside, h.g, h.c0);
+        const ClipPolygon taken = clip_half_plane(inside, nearer.g, nearer.c0);
+        if (!(area_of(taken) > min_area)) {
+          kept.push_back(std::move(poly));  // O takes none of it: whole
+          continue;
+        }
+        // The part outside O's prism (the convex difference), and inside it the part P is nearer.
+        ClipPolygon cur = std::move(poly);
+        for (const HalfPlane& h : O.prism) {
+          ClipPolygon beyond = clip_half_plane(cur, -h.g, -h.c0);
+          if (area_of(beyond) > min_area) kept.push_back(std::move(beyond));
+          cur = clip_half_plane(cur, h.g, h.c0);
+        }
+        ClipPolygon mine = clip_half_plane(cur, -nearer.g, -nearer.c0);
+        if (area_of(mine) > min_area) kept.push_back(std::move(mine));
+      }
+      rest = std::move(kept);
+    }
+    for (ClipPolygon& poly : rest) out.emplace_back(P.q, std::move(poly));
+  }
+  return out;
+}
+
 }  // namespace
 
 RecutResult recut_faces(const SourceAtlas& atlas, UVSurface& s, const std::vector<Index>& faces,
-                        const RecutOptions& options) {
+                        const RecutOptions& options, const std::vector<Index>& closest_points_first) {
   if (!(options.tolerance > 0)) throw std::invalid_argument("recut_faces: the tolerance must be positive");
   RecutResult result;
   auto& P = s.points;
@@ -318,35 +420,71 @@ RecutResult recut_faces(const SourceAtlas& atlas, UVSurface& s, const std::vecto
       }
       nearer.push_back(c.q2);
     }
-    if (pieces.empty()) {
+    // Why the projected pieces do not tile the face (0: they do); a whole face over one source
+    // triangle is a tiling of one piece.
+    // (With \p slivers, 4 where a triangle of the tiling is sharper than the bound.)
+    auto untiled_why = [&](const std::vector<std::pair<Index, ClipPolygon>>& by, FaceCut& cut, bool slivers) {
+      if (by.empty()) return 1;
+      if (by.size() == 1) {
+        std::vector<Vec2> at;
+        for (const auto& v : by[0].second.v) at.push_back(v.p);
+        return std::abs(polygon_area(at) - face_area) > 1e-6 * face_area ? 2 : 0;
+      }
+      if (!triangulate_pieces(c2, by, options.weld_fraction * shortest, cut)) return 3;
+      if (!slivers) return 0;
+      // No slivers sharper than the bound (and than the face's own smallest angle).
+      const double bound = std::min(options.min_angle_degrees * kPi / 180, smallest_angle(c2[0], c2[1], c2[2]));
+      for (const auto& g : cut.triangles)
+        if (smallest_angle(cut.points[g[0]].p, cut.points[g[1]].p, cut.points[g[2]].p) < bound) return 4;
+      return 0;
+    };
+    // Where the source under the face does not tile it projected onto its plane (turned away from
+    // it, over the rim of a part thinner than a voxel or a fold), or first where asked, the face
+    // is cut by its closest points: each piece takes the source triangle closest to it, by the
+    // orthogonal projection onto that triangle's plane (uv_extended), which is what the
+    // closest-point map (the figures' measure) is there.
+    const bool first = std::binary_search(closest_points_first.begin(), closest_points_first.end(), t);
+    FaceCut cut;
+    const int why = first ? -1 : untiled_why(pieces, cut, false);
+    bool by_closest_point = false;
+    if (why != 0 && options.closest_point_pieces) {
+      std::vector<Index> facing;  // as the figures match: not turned away by more than 120 degrees
+      for (const Index q : near)
+        if (atlas.normal(q).dot(n) >= -0.5) facing.push_back(q);
+      std::vector<std::pair<Index, ClipPolygon>> closest = closest_point_pieces(atlas, facing, A, e1, e2, c2, centroid, reach);
+      FaceCut by_closest;
+      if (untiled_why(closest, by_closest, true) == 0) {
+        pieces = std::move(closest);
+        cut = std::move(by_closest);
+        by_closest_point = true;
+      }
+    }
+    const int refused_why = by_closest_point ? 0 : why >= 0 ? why : untiled_why(pieces, cut, false);
+    if (refused_why != 0) {
       ++result.refused;
-      ++result.refused_no_source;
+      ++(refused_why == 1   ? result.refused_no_source
+         : refused_why == 2 ? result.refused_uncovered
+         : refused_why == 3 ? result.refused_untiled
+                            : result.refused_slivers);
       continue;
     }
+    if (by_closest_point) ++result.closest_point;
+    // A source triangle's UV at a point of the face's plane: by the projection that made its piece.
+    auto uv_of = [&](Index q, std::size_t piece, const Vec2& x) {
+      if (!atlas.has_uv(q)) return Vec2(std::nan(""), std::nan(""));
+      if (by_closest_point) return atlas.uv_extended(q, Vec3(A + x.x() * e1 + x.y() * e2));
+      const auto& q2 = host_corners[piece];
+      const Vec3 w = barycentric2(x, q2[0], q2[1], q2[2]);
+      return Vec2(w[0] * atlas.corner_uvs(q)[0] + w[1] * atlas.corner_uvs(q)[1] + w[2] * atlas.corner_uvs(q)[2]);
+    };
     if (pieces.size() == 1) {  // wholly over one source triangle: its map
       const Index q = pieces[0].first;
-      std::vector<Vec2> at;
-      for (const auto& v : pieces[0].second.v) at.push_back(v.p);
-      if (std::abs(polygon_area(at) - face_area) > 1e-6 * face_area) {
-        ++result.refused;
-        ++result.refused_uncovered;
-        continue;
-      }
       if (!atlas.has_uv(q)) continue;
-      for (int k = 0; k < 3; ++k) {
-        const Vec3 w = barycentric2(c2[k], host_corners[0][0], host_corners[0][1], host_corners[0][2]);
-        s.uvs[t][k] = w[0] * atlas.corner_uvs(q)[0] + w[1] * atlas.corner_uvs(q)[1] + w[2] * atlas.corner_uvs(q)[2];
-      }
+      for (int k = 0; k < 3; ++k) s.uvs[t][k] = uv_of(q, 0, c2[k]);
       s.chart[t] = atlas.chart(q);
       result.origin[t] = t;
       touched[t] = 1;
       ++result.relabelled;
-      continue;
-    }
-    FaceCut cut;
-    if (!triangulate_pieces(c2, pieces, options.weld_fraction * shortest, cut)) {
-      ++result.refused;
-      ++result.refused_untiled;
       continue;
     }
     // Points on an edge split the face across it too, where it runs the edge the other way (an
@@ -362,6 +500,26 @@ RecutResult recut_faces(const SourceAtlas& atlas, UVSurface& s, const std::vecto
     if (open) {
       ++result.refused;
       ++result.refused_open_edge;
+      continue;
+    }
+    // Nor, cut by its closest points, slivers in the faces across, split at the points on their edge.
+    bool sliver_across = false;
+    for (int k = 0; k < 3 && !sliver_across && by_closest_point && options.min_angle_degrees > 0; ++k) {
+      if (across[k] == kNone) continue;
+      const Vec3& w = P[T[across[k]][(across_corner[k] + 2) % 3]];
+      const double bound = std::min(options.min_angle_degrees * kPi / 180, smallest_angle3(P[f[k]], P[f[(k + 1) % 3]], w));
+      std::vector<double> at = {0.0, 1.0};
+      for (std::size_t i = 3; i < cut.points.size(); ++i)
+        if (cut.points[i].edge == k) at.push_back(cut.points[i].param);
+      std::sort(at.begin(), at.end());
+      for (std::size_t i = 0; i + 1 < at.size() && !sliver_across; ++i) {
+        const Vec3 x = P[f[k]] + at[i] * (P[f[(k + 1) % 3]] - P[f[k]]), y = P[f[k]] + at[i + 1] * (P[f[(k + 1) % 3]] - P[f[k]]);
+        sliver_across = smallest_angle3(x, y, w) < bound;
+      }
+    }
+    if (sliver_across) {
+      ++result.refused;
+      ++result.refused_slivers;
       continue;
     }
     std::map<Index, std::size_t> piece_of;
@@ -400,16 +558,12 @@ RecutResult recut_faces(const SourceAtlas& atlas, UVSurface& s, const std::vecto
     // The face's pieces, each with its own source triangle's map.
     for (std::size_t i = 0; i < cut.triangles.size(); ++i) {
       const Index q = cut.host[i];
-      const auto& q2 = host_corners[piece_of.at(q)];
       std::array<Vec2, 3> uv;
       Triangle g;
       for (int k = 0; k < 3; ++k) {
         const int v = cut.triangles[i][k];
         g[k] = point[v];
-        const Vec3 w = barycentric2(cut.points[v].p, q2[0], q2[1], q2[2]);
-        uv[k] = atlas.has_uv(q) ? Vec2(w[0] * atlas.corner_uvs(q)[0] + w[1] * atlas.corner_uvs(q)[1] +
-                                       w[2] * atlas.corner_uvs(q)[2])
-                                : Vec2(std::nan(""), std::nan(""));
+        uv[k] = uv_of(q, piece_of.at(q), cut.points[v].p);
       }
       add(i == 0 ? t : kNone, g, uv, atlas.chart(q), s.created[t], false);
     }
@@ -443,28 +597,8 @@ RecutResult recut_faces(const SourceAtlas& atlas, UVSurface& s, const std::vecto
     }
     ++result.faces;
   }
-  if (result.faces + result.relabelled > 0) {
-    // Seams: edges between charts, and edges whose ends the two triangles give different UVs.
-    std::map<std::pair<Index, Index>, std::array<Index, 2>> two;
-    for (Index t = 0; t < T.size(); ++t)
-      for (int k = 0; k < 3; ++k) {
-        auto& slot = two.try_emplace(key(T[t][k], T[t][(k + 1) % 3]), std::array<Index, 2>{kNone, kNone}).first->second;
-        slot[slot[0] == kNone ? 0 : 1] = t;
-      }
-    auto uv_at = [&](Index t, Index v) {
-      for (int k = 0; k < 3; ++k)
-        if (T[t][k] == v) return s.uvs[t][k];
-      return s.uvs[t][0];
-    };
-    s.seam_edges.clear();
-    for (const auto& [e, tt] : two) {
-      if (tt[1] == kNone) continue;
-      bool seam = s.chart[tt[0]] != s.chart[tt[1]];
-      for (const Index v : {e.first, e.second})
-        seam = seam || (uv_at(tt[0], v) - uv_at(tt[1], v)).norm() > 1e-9;
-      if (seam) s.seam_edges.push_back(e);
-    }
-  }
+  // Seams: edges between charts, and edges whose ends the two triangles give different UVs.
+  if (result.faces + result.relabelled > 0) s.seam_edges = seam_edges_of(s);
   return result;
 }
 

@@ -13,6 +13,13 @@
 // and the faces across its edges are split at the points the pieces put there, keeping their
 // own UVs (linear along the edge, so their map does not change). New points lie on the face, so
 // the surface's positions, volume, distance and intersections do not change.
+//
+// Where the source under a face is turned away from it (over the rim of a part thinner than a
+// voxel, a fold), so that projected onto its plane it does not tile it, the pieces are the
+// face's parts closest to each source triangle near it instead (its closest-point partition, in
+// the spirit of a Voronoi diagram of the source's triangles restricted to the face), each mapped
+// by the orthogonal projection onto its triangle's plane: the UVs the closest-point map gives
+// there.
 #pragma once
 
 #include "simready/uv/transfer.hpp"
@@ -32,6 +39,14 @@ struct RecutOptions {
   /// Source triangles turned more than this from the face are not under it (the far wall of a
   /// thin part, a crease's other side).
   double max_turn_degrees = 60;
+  /// Where the projected source does not tile a face, cut it by its closest points (see
+  /// recut_faces).
+  bool closest_point_pieces = true;
+  /// A tiling by closest points with a triangle whose smallest angle is under this (and under the
+  /// face's own), in the face or in a face across split by it, is not taken (degrees; 0: any).
+  /// The projected source's tilings are taken as they come: over a junction of tiny charts they
+  /// mend faces hundreds of texels off (sofa_teeth) with slivers of a tenth of a degree.
+  double min_angle_degrees = 0;
 };
 
 struct RecutResult {
@@ -41,9 +56,14 @@ struct RecutResult {
   std::size_t refused = 0;     ///< faces the source under them did not tile cleanly (left as they were)
   /// The refused by why: no source triangle near the face's plane and turned less than
   /// max_turn_degrees under it (`no_source`), one such triangle covering only part of it
-  /// (`uncovered`), pieces that do not tile it (`untiled`), a point on an edge without a face
-  /// across running it the other way (`open_edge`).
-  std::size_t refused_no_source = 0, refused_uncovered = 0, refused_untiled = 0, refused_open_edge = 0;
+  /// (`uncovered`), pieces that do not tile it (`untiled`), a tiling by closest points with
+  /// triangles sharper than RecutOptions::min_angle_degrees and no other (`slivers`; counted
+  /// when the face was tried by its closest points first), a point on an edge without a face across
+  /// running it the other way (`open_edge`).
+  std::size_t refused_no_source = 0, refused_uncovered = 0, refused_untiled = 0, refused_slivers = 0,
+              refused_open_edge = 0;
+  /// Of the faces re-cut or relabelled, those tiled by their closest points (see recut_faces).
+  std::size_t closest_point = 0;
   /// Per triangle of the surface on return: the candidate face whose re-cut made or split it
   /// (kNone: as it was).
   std::vector<Index> origin;
@@ -61,13 +81,23 @@ struct RecutResult {
 /// (by why, see RecutResult) when the pieces do not tile it: no source triangle under it, their
 /// area short of or beyond its own by 1e-6 of it, a piece's triangle turned over, a T-junction
 /// between pieces, a point on an edge that is open or whose face across runs it the same way.
+/// Where those pieces do not tile a face, with options.closest_point_pieces, it is cut by its
+/// closest points instead: each source triangle near it (turned from it by at most 120
+/// degrees, as the figures match) takes the part of it over the triangle (projected
+/// orthogonally onto the triangle's plane) that lies nearer its plane than any other such
+/// triangle's, and gives it its map by that projection (SourceAtlas::uv_extended), which is what
+/// the closest-point map is there: the faces that chord the rim of a part thinner than a voxel
+/// or a fold, over source turned away from them. Refused (by the projection's why) when those
+/// do not tile it either.
 /// Faces without UVs or on created surface are skipped, and so is a face next to one changed
 /// already (left for a later call). seam_edges are rebuilt: edges between charts and edges whose
 /// ends their two triangles give different UVs.
+/// The faces in \p closest_points_first (sorted) try their closest points first, the projected
+/// source where those do not tile them (a face whose projected pieces came out broken).
 /// \pre s is a cut surface (at most two triangles per edge, a chart per triangle with UVs) and
 ///      \p atlas the one that cut it
 /// \throw std::invalid_argument when options.tolerance is not positive
 RecutResult recut_faces(const SourceAtlas& atlas, UVSurface& s, const std::vector<Index>& faces,
-                        const RecutOptions& options);
+                        const RecutOptions& options, const std::vector<Index>& closest_points_first = {});
 
 }  // namespace simready::uv
