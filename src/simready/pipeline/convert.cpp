@@ -34,6 +34,7 @@
 #include <array>
 #include <chrono>
 #include <cmath>
+#include <functional>
 #include <limits>
 #include <map>
 #include <memory>
@@ -1273,6 +1274,30 @@ std::optional<metrics::UVFidelity> recut_broken_faces(Part& part, const uv::Sour
   return g;
 }
 
+/// Measures \p next (s with the UVs of the faces \p changed changed) and gives back their UVs of
+/// \p s to the changed faces that \p worse finds worse by their figures; a second round
+/// measures again after the first gave any back. Removes the faces given back from \p changed.
+/// \return next's fidelity (when \p changed ends empty, possibly not measured: unused then)
+metrics::UVFidelity give_back_worse_faces(const uv::SourceAtlas& atlas, const uv::UVSurface& s, uv::UVSurface& next,
+                                          std::vector<Index>& changed, const metrics::UVFidelityOptions& fo,
+                                          const std::function<bool(Index, const metrics::FaceFidelity&)>& worse) {
+  metrics::UVFidelity g;
+  for (int round = 0; round < 2 && !changed.empty(); ++round) {
+    g = metrics::measure_uv_fidelity(atlas, next, fo);
+    const std::size_t tried = changed.size();
+    changed.erase(std::remove_if(changed.begin(), changed.end(),
+                                 [&](Index t) {
+                                   if (!worse(t, g.faces[t])) return false;
+                                   next.uvs[t] = s.uvs[t];
+                                   return true;
+                                 }),
+                  changed.end());
+    if (changed.size() == tried) break;
+    if (round == 1 && !changed.empty()) g = metrics::measure_uv_fidelity(atlas, next, fo);
+  }
+  return g;
+}
+
 /// The faces of a surface whose UV triangles the figures found flipped against the source face
 /// they were judged against (not finer than a texel, not created surface) take that face's map,
 /// or a neighbouring one's of its chart (uv::take_source_face_maps), where it moves no corner by
@@ -1295,22 +1320,11 @@ std::optional<metrics::UVFidelity> mend_flipped_faces(const uv::SourceAtlas& atl
   uv::UVSurface next = s;
   std::vector<Index> changed = uv::take_source_face_maps(atlas, next, flipped, max_move);
   nlohmann::json r = {{"candidates", flipped.size()}, {"flipped_faces", {{"before", measured.transferred.flipped_faces}}}};
-  metrics::UVFidelity g;
-  for (int round = 0; round < 2 && !changed.empty(); ++round) {
-    g = metrics::measure_uv_fidelity(atlas, next, fo);
-    const std::size_t before = changed.size();
-    changed.erase(std::remove_if(changed.begin(), changed.end(),
-                                 [&](Index t) {
-                                   const bool broken = g.faces[t].max_error > fo.broken_texels &&
-                                                       !(measured.faces[t].max_error > fo.broken_texels);
-                                   if (!g.faces[t].flipped && !broken) return false;
-                                   next.uvs[t] = s.uvs[t];
-                                   return true;
-                                 }),
-                  changed.end());
-    if (changed.size() == before) break;
-    if (round == 1) g = metrics::measure_uv_fidelity(atlas, next, fo);
-  }
+  // Still flipped, or newly broken: back.
+  const metrics::UVFidelity g =
+      give_back_worse_faces(atlas, s, next, changed, fo, [&](Index t, const metrics::FaceFidelity& now) {
+        return now.flipped || (now.max_error > fo.broken_texels && !(measured.faces[t].max_error > fo.broken_texels));
+      });
   r["mended_faces"] = changed.size();
   const bool kept = !changed.empty() && g.transferred.flipped_faces < measured.transferred.flipped_faces &&
                     g.transferred.broken_faces <= measured.transferred.broken_faces &&
@@ -1396,24 +1410,13 @@ std::optional<metrics::UVFidelity> map_faces_by_one_source_face(const uv::Source
                       {"broken_faces", {{"before", before.broken_faces}}},
                       {"flipped_faces", {{"before", before.flipped_faces}}}};
   const double flip_bound = 0.5 * fo.broken_texels;
-  metrics::UVFidelity g;
-  for (int round = 0; round < 2 && !changed.empty(); ++round) {
-    g = metrics::measure_uv_fidelity(atlas, next, fo);
-    const std::size_t tried = changed.size();
-    changed.erase(std::remove_if(changed.begin(), changed.end(),
-                                 [&](Index t) {
-                                   const metrics::FaceFidelity &now = g.faces[t], &was = measured.faces[t];
-                                   const bool better =
-                                       mend_flip[t] ? !now.flipped && !(now.max_error > std::max<double>(was.max_error, flip_bound))
-                                                    : !(now.flipped && !was.flipped) && now.max_error < was.max_error;
-                                   if (better) return false;
-                                   next.uvs[t] = s.uvs[t];
-                                   return true;
-                                 }),
-                  changed.end());
-    if (changed.size() == tried) break;
-    if (round == 1 || changed.empty()) g = metrics::measure_uv_fidelity(atlas, next, fo);
-  }
+  const metrics::UVFidelity g =
+      give_back_worse_faces(atlas, s, next, changed, fo, [&](Index t, const metrics::FaceFidelity& now) {
+        const metrics::FaceFidelity& was = measured.faces[t];
+        const bool better = mend_flip[t] ? !now.flipped && !(now.max_error > std::max<double>(was.max_error, flip_bound))
+                                         : !(now.flipped && !was.flipped) && now.max_error < was.max_error;
+        return !better;
+      });
   r["mapped_faces"] = changed.size();
   const auto& after = g.transferred;
   const bool kept = !changed.empty() && after.broken_faces <= before.broken_faces && after.flipped_faces <= before.flipped_faces &&
