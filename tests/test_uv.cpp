@@ -1169,6 +1169,17 @@ TEST(UVFidelity, DensityIsJudgedAgainstTheHostsUnderTheFaceAndNotBelowTheTexel) 
   EXPECT_EQ(f.transferred.density_outside, 1u);
   EXPECT_EQ(f.transferred.density_sub_texel, 1u);
   EXPECT_GT(f.faces[2].density_ratio, 8.0);
+  // The report names the face outside the band, its side of it and its UV area.
+  EXPECT_EQ(f.transferred.density_below, 0u);
+  const nlohmann::json d = metrics::to_json(f)["transferred"]["density_ratio"];
+  EXPECT_EQ(d["outside_above"].get<std::size_t>(), 1u);
+  EXPECT_EQ(d["outside_below"].get<std::size_t>(), 0u);
+  ASSERT_EQ(d["worst_faces"].size(), 1u);
+  EXPECT_EQ(d["worst_faces"][0]["face"].get<Index>(), 1u);
+  EXPECT_NEAR(d["worst_faces"][0]["ratio"].get<double>(), f.faces[1].density_ratio, 1e-4);
+  const double uv_texels2 = 0.5 * std::abs(signed_area2(target.uvs[1][0], target.uvs[1][1], target.uvs[1][2])) *
+                            fo.texture_width * fo.texture_height;
+  EXPECT_NEAR(d["worst_faces"][0]["uv_texels2"].get<double>(), uv_texels2, 1e-3 * uv_texels2);
 }
 
 /// A 5 x 5 grid over the unit square in z = 0, two charts either side of the seam x = 0.5 with
@@ -2012,12 +2023,14 @@ TEST(UVTransfer, BisectionStopsWhereSmallerTrianglesDoNotHelp) {
   EXPECT_GT(part["uv"]["source_kink_edges"].get<std::size_t>(), 10u);
   // Last, broken and flipped faces that one source face's map serves better take it (93 -> 73
   // broken measured: 0.29% -> 0.23%, max 17.1 -> 12.5 texels; 74 -> 23 flipped at the step, 47
-  // -> 20 in the end).
+  // -> 20 in the end; outside the density band 1613 -> 733 at the step, 93.99% -> 97.24% in the
+  // figures).
   const auto& one = part["uv"]["cut"]["one_source_face"];
   EXPECT_TRUE(one["kept"].get<bool>()) << one.dump();
   EXPECT_LT(one["broken_faces"]["after"].get<double>(), 0.9 * one["broken_faces"]["before"].get<double>()) << one.dump();
   EXPECT_LT(one["flipped_faces"]["after"].get<double>(), 0.5 * one["flipped_faces"]["before"].get<double>()) << one.dump();
   EXPECT_LT(transferred(cut)["broken_faces_percent"].get<double>(), 0.3);
+  EXPECT_GT(transferred(cut)["density_ratio"]["inside_percent"].get<double>(), 97.0);
   EXPECT_TRUE(cut["total"]["simulation_ready"].get<bool>());
 }
 
@@ -2055,7 +2068,13 @@ TEST(UVTransfer, ASecondCutThatMeetsItselfIsMadeAgainAvoidingItsOwnIntersections
   EXPECT_GE(one["flipped_faces"]["before"].get<int>() - one["flipped_faces"]["after"].get<int>(), 8) << one.dump();
   EXPECT_LE(t["flipped_faces"].get<std::size_t>(), 3u);
   EXPECT_LT(t["texels"]["max"].get<double>(), 4.0);
-  EXPECT_GT(t["density_ratio"]["inside_percent"].get<double>(), 96.7);
+  // Faces outside the density band take one source face's map too where it brings them into
+  // the band (or nearer) at no larger error: over the rims of sheets stage 1 rounded, their
+  // corners' closest points on one fold line, their UV triangles had collapsed (ratio under
+  // 0.1); measured 518 -> 144 outside at the step, 96.90% -> 99.12% in the figures.
+  EXPECT_GT(one["candidates"]["density"].get<int>(), 300) << one.dump();
+  EXPECT_LT(one["density_outside"]["after"].get<double>(), 0.4 * one["density_outside"]["before"].get<double>()) << one.dump();
+  EXPECT_GT(t["density_ratio"]["inside_percent"].get<double>(), 98.9);
   // The chords over its sharp creases: points moved or snapped onto them, kept with fewer faces
   // outside the density band (602 -> 537 at the step, 96.51% -> 96.87% in the figures).
   const nlohmann::json& creases = cut["creases"];
@@ -2127,7 +2146,9 @@ INSTANTIATE_TEST_SUITE_P(Data, UVCutModel,
                                            // faces over jumps of the map that the cut left whole
                                            // took one source face's map: 2 (0.004%), max 5.0;
                                            // flipped 9 -> 4 (0.008%) with the flipped ones.
-                                           CutBounds{"anatomical_uv/makehuman_body_only_EXTRACTED.obj", 0.01, 99.5, 0.4, 0.5, 8.0, 0.02},
+                                           // density 99.66% -> 99.84% since faces outside the
+                                           // band take one source face's map where it serves.
+                                           CutBounds{"anatomical_uv/makehuman_body_only_EXTRACTED.obj", 0.01, 99.75, 0.4, 0.5, 8.0, 0.02},
                                            // blub: 0.093% broken (24 faces), 18 flipped
                                            // before the re-cut took the nearer of two
                                            // layers of the source under a face (its fins'
@@ -2136,20 +2157,23 @@ INSTANTIATE_TEST_SUITE_P(Data, UVCutModel,
                                            // fins, 0.004% (1), max 25.3, and 4 flipped
                                            // (0.016%; 14 before); none broken, max 3.9, since
                                            // that face is cut by its closest points (smallest
-                                           // angle 3.53 -> 1.66, a piece of it).
-                                           CutBounds{"classic_uv/blub_control_mesh.obj", 0.001, 95.3, 1.5, 2.0, 4.0, 0.03},
+                                           // angle 3.53 -> 1.66, a piece of it); density
+                                           // 95.74% -> 96.56% by one source face's map.
+                                           CutBounds{"classic_uv/blub_control_mesh.obj", 0.001, 96.3, 1.5, 2.0, 4.0, 0.03},
                                            // The milk truck (glTF, three parts): 4 broken
                                            // faces, max 40.1 texels (chords over its plates
                                            // thinner than a voxel, wrapped by one chart) before
                                            // one source face's map served three and the fourth
                                            // was cut by its closest points: none, max 3.3; p99
-                                           // 0.40, density 98.98%, smallest angle 0.55.
-                                           CutBounds{"classic_uv/CesiumMilkTruck.glb", 0.001, 98.5, 0.4, 0.5, 4.0, 0.01},
+                                           // 0.40, density 98.98% (99.06% by one source
+                                           // face's map), smallest angle 0.55.
+                                           CutBounds{"classic_uv/CesiumMilkTruck.glb", 0.001, 98.9, 0.4, 0.5, 4.0, 0.01},
                                            // sofa_raptor: 2 broken faces (max 9.0 texels),
                                            // chords over its plates thinner than a voxel, before
                                            // they took one source face's map: none, max 2.9;
-                                           // p99 0.41, density 99.70%, 1 flipped, angle 2.66.
-                                           CutBounds{"broken_uv/sofa_raptor_8kp.obj", 0.001, 99.6, 2.0, 0.5, 4.0, 0.01},
+                                           // p99 0.41, density 99.70%, 1 flipped, angle 2.66;
+                                           // density 99.91% by one source face's map.
+                                           CutBounds{"broken_uv/sofa_raptor_8kp.obj", 0.001, 99.85, 2.0, 0.5, 4.0, 0.01},
                                            // sofa_head: max 90.8 texels (an ear whose surface stage 1
                                            // turned back took UVs 2.3 units off) before a chart's
                                            // closest host was preferred to a farther part of it
@@ -2157,8 +2181,9 @@ INSTANTIATE_TEST_SUITE_P(Data, UVCutModel,
                                            // (1 face), density 99.26%, p99 0.40, angle 5.0;
                                            // since the re-cut tiles that face by the source
                                            // triangles under it, no broken face, max 2.2,
-                                           // angle 1.83 (a piece of it).
-                                           CutBounds{"anatomical_uv/sofa_head.obj", 0.001, 99.2, 1.5, 0.5, 3.0, 0.2},
+                                           // angle 1.83 (a piece of it); density 99.27% ->
+                                           // 99.38% by one source face's map.
+                                           CutBounds{"anatomical_uv/sofa_head.obj", 0.001, 99.3, 1.5, 0.5, 3.0, 0.2},
                                            // The assimp spider (UVs outside [0, 1], 768^2): its
                                            // legs' creases cut (bend cuts), measured 0.005%
                                            // broken (12 of 265,128 faces; 0.42% before), p99
@@ -2167,8 +2192,9 @@ INSTANTIATE_TEST_SUITE_P(Data, UVCutModel,
                                            // (0.0008%), max 4.4, 10 flipped (0.004%; 17 before)
                                            // since the re-cut runs again last and one source
                                            // face's map serves faces over jumps of the map and
-                                           // flipped ones.
-                                           CutBounds{"broken_uv/assimp_spider/spider.obj", 0.002, 97.5, 0.01, 1.0, 6.0, 0.01}),
+                                           // flipped ones; density 98.05% -> 98.38% by one
+                                           // source face's map.
+                                           CutBounds{"broken_uv/assimp_spider/spider.obj", 0.002, 98.2, 0.01, 1.0, 6.0, 0.01}),
                          [](const auto& info) { return ::simready::test::test_name_from_path(info.param.path); });
 
 TEST(UVTransfer, MakehumanWithHelpersComesOutDisjointWithItsSkinMapped) {
@@ -2192,9 +2218,10 @@ TEST(UVTransfer, MakehumanWithHelpersComesOutDisjointWithItsSkinMapped) {
     EXPECT_GT(t["faces"].get<std::size_t>(), 40000u);
     // Measured: 0.049% broken (0.32% before the jumps inside a chart were cut), 99.56% of the
     // faces with density in [0.5, 2]; 0.002% (1 face) since faces over jumps of the map that the
-    // cut left whole take one source face's map.
+    // cut left whole take one source face's map; density 99.86% since faces outside the band
+    // take one source face's map where it serves.
     EXPECT_LT(t["broken_faces_percent"].get<double>(), 0.01);
-    EXPECT_GT(t["density_ratio"]["inside_percent"].get<double>(), 99.3);
+    EXPECT_GT(t["density_ratio"]["inside_percent"].get<double>(), 99.7);
   }
   EXPECT_TRUE(found_body);
   // Where a cut meets itself, its second cut on the remesh is first made again avoiding its own

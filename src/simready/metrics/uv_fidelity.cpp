@@ -76,6 +76,9 @@ double percentile(std::vector<float>& sorted, double q) {
 void summarize(UVErrorSummary& s) {
   std::sort(s.worst.begin(), s.worst.end(), [](const auto& a, const auto& b) { return a.texels > b.texels; });
   if (s.worst.size() > 10) s.worst.resize(10);
+  std::sort(s.worst_density.begin(), s.worst_density.end(),
+            [](const auto& a, const auto& b) { return std::abs(std::log(a.ratio)) > std::abs(std::log(b.ratio)); });
+  if (s.worst_density.size() > 10) s.worst_density.resize(10);
   s.samples = s.sample_errors.size();
   s.faces = s.face_max_errors.size();
   std::vector<float> e = s.sample_errors;
@@ -97,8 +100,19 @@ nlohmann::json summary_json(const UVErrorSummary& s) {
           {"broken_faces_percent", s.broken_percent()},
           {"density_ratio", {{"faces", s.density_faces},
                              {"outside", s.density_outside},
+                             {"outside_below", s.density_below},
+                             {"outside_above", s.density_outside - s.density_below},
                              {"sub_texel_faces", s.density_sub_texel},
-                             {"inside_percent", s.density_inside_percent()}}},
+                             {"inside_percent", s.density_inside_percent()},
+                             {"worst_faces", [&] {
+                                nlohmann::json w = nlohmann::json::array();
+                                for (const auto& x : s.worst_density)
+                                  w.push_back({{"face", x.face},
+                                               {"centroid", {x.centroid.x(), x.centroid.y(), x.centroid.z()}},
+                                               {"ratio", x.ratio},
+                                               {"uv_texels2", x.uv_texels2}});
+                                return w;
+                              }()}}},
           {"flipped_faces", s.flipped_faces},
           {"flipped_sub_texel_faces", s.flipped_sub_texel_faces},
           {"faces_over_source_folds", s.faces_over_source_folds},
@@ -261,6 +275,13 @@ UVFidelity measure_uv_fidelity(const uv::SourceAtlas& atlas, const uv::UVSurface
       into.density_faces += r.density != 2;
       into.density_sub_texel += r.density == 2;
       into.density_outside += r.density == 1;
+      if (r.density == 1) {
+        into.density_below += r.density_ratio < 1;
+        const Triangle& f = s.triangles[t];
+        const double texels2 = 0.5 * std::abs(signed_area2(s.uvs[t][0], s.uvs[t][1], s.uvs[t][2])) * o.texture_width * o.texture_height;
+        into.worst_density.push_back({static_cast<Index>(t), (s.points[f[0]] + s.points[f[1]] + s.points[f[2]]) / 3.0,
+                                      static_cast<float>(r.density_ratio), static_cast<float>(texels2)});
+      }
       into.flipped_faces += r.flipped;
       into.flipped_sub_texel_faces += r.flipped_sub_texel;
       into.faces_over_source_folds += r.over_fold;
@@ -287,6 +308,8 @@ UVFidelity merge(const std::vector<UVFidelity>& parts) {
       into->face_max_errors.insert(into->face_max_errors.end(), from->face_max_errors.begin(), from->face_max_errors.end());
       into->density_faces += from->density_faces;
       into->density_outside += from->density_outside;
+      into->density_below += from->density_below;
+      into->worst_density.insert(into->worst_density.end(), from->worst_density.begin(), from->worst_density.end());
       into->density_sub_texel += from->density_sub_texel;
       into->flipped_faces += from->flipped_faces;
       into->flipped_sub_texel_faces += from->flipped_sub_texel_faces;

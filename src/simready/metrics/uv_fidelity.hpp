@@ -66,6 +66,16 @@ struct UVErrorSummary {
     float texels;
   };
   std::vector<Worst> worst;
+  /// The judged faces furthest outside the density band (at most 10, furthest first, by
+  /// |log ratio|): face index, centroid, density ratio and UV area in texels^2, so a user can
+  /// see where the texture stretches and whether only faces of a few texels do.
+  struct WorstDensity {
+    Index face;
+    Vec3 centroid;
+    float ratio, uv_texels2;
+  };
+  std::vector<WorstDensity> worst_density;
+  std::size_t density_below = 0;  ///< of density_outside, faces under 1 / limit (the texture shrunk on them)
   double broken_percent() const { return faces ? 100.0 * broken_faces / faces : 0.0; }
   double density_inside_percent() const {
     return density_faces ? 100.0 * (density_faces - density_outside) / density_faces : 100.0;

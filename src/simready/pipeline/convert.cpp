@@ -1368,9 +1368,15 @@ double grid_error(const uv::SourceAtlas& atlas, const uv::UVSurface& s, Index t,
 /// better at the figures' samples, goes back. Flipped (against the source face the figures
 /// judged them by; small faces over a closed gap or a fold, whose corners' closest points crossed
 /// over): a map that turns them the way that face does, kept where it comes out unflipped and
-/// its error is no larger than before or than half the broken-face threshold. Kept when no more
-/// faces are broken or flipped and fewer are (or as many and the largest error smaller). UVs
-/// only: the positions, hence the verification, do not change.
+/// its error is no larger than before or than half the broken-face threshold. Outside the
+/// density band (judged, not finer than a texel: mostly faces over the rim of a sheet folded
+/// back on itself that stage 1 rounded, whose corners' closest points all lie on the fold line,
+/// so that their UV triangles collapse to a line and the texture streaks over them): a map that
+/// brings their density into the band, or nearer to it, turning them the same way and with an
+/// error no larger than before or than half the broken-face threshold (nor than the largest
+/// error of the surface). Kept when no more faces are broken or flipped and fewer are, or fewer
+/// are outside the density band (or as many and the largest error smaller). UVs only: the
+/// positions, hence the verification, do not change.
 /// \pre \p measured is s's fidelity
 /// \return s's fidelity on return, or none when s is left as it was
 std::optional<metrics::UVFidelity> map_faces_by_one_source_face(const uv::SourceAtlas& atlas, uv::UVSurface& s,
@@ -1379,24 +1385,46 @@ std::optional<metrics::UVFidelity> map_faces_by_one_source_face(const uv::Source
   const auto& before = measured.transferred;
   if (before.broken_faces + before.flipped_faces == 0 || measured.faces.size() != s.triangles.size()) return std::nullopt;
   const auto t0 = Clock::now();
+  const double flip_bound = 0.5 * fo.broken_texels;
+  // How far a density ratio lies outside the band, in |log ratio| beyond the limit (0: inside).
+  const auto beyond_band = [&](double ratio) { return std::max(0.0, std::abs(std::log(ratio)) - std::log(fo.density_limit)); };
   std::vector<Index> faces;
-  std::vector<char> mend_flip(s.triangles.size(), 0);  // flipped (and not broken): judged by its turn too
-  std::size_t broken = 0, flipped = 0;
+  enum Class : char { kBroken, kFlipped, kDensity };
+  std::vector<char> why(s.triangles.size(), kBroken);  // flipped: judged by its turn too; density: by its ratio
+  std::size_t broken = 0, flipped = 0, density = 0;
+  const double texels2 = 0.5 * fo.texture_width * fo.texture_height;  // per unit of signed_area2
   for (std::size_t t = 0; t < s.triangles.size(); ++t) {
-    if (s.created[t]) continue;
+    if (s.created[t] || !s.has_uv(t)) continue;
     const metrics::FaceFidelity& f = measured.faces[t];
+    const double uv_area2 = std::abs(signed_area2(s.uvs[t][0], s.uvs[t][1], s.uvs[t][2]));
     if (f.max_error > fo.broken_texels) {
       faces.push_back(static_cast<Index>(t));
       ++broken;
     } else if (f.flipped && f.judged_against != kNone) {
       faces.push_back(static_cast<Index>(t));
-      mend_flip[t] = 1;
+      why[t] = kFlipped;
       ++flipped;
+    } else if (!f.flipped && std::isfinite(f.density_ratio) && beyond_band(f.density_ratio) > 0 && uv_area2 > 0 &&
+               // judged (as the figures judge it): the face or its expected UV area a texel or more
+               std::max(uv_area2, uv_area2 / f.density_ratio) * texels2 >= fo.density_min_texels2) {
+      faces.push_back(static_cast<Index>(t));
+      why[t] = kDensity;
+      ++density;
     }
   }
+  // A density face's error may grow to half the broken-face threshold, never beyond the surface's largest.
+  const auto density_error_bound = [&](Index t) {
+    return std::max<double>(measured.faces[t].max_error, std::min(flip_bound, before.max));
+  };
   const uv::FaceUVError error = [&](Index t, const std::array<Vec2, 3>& uvs) {
     const double e = grid_error(atlas, s, t, uvs, fo);
-    if (!mend_flip[t]) return e;
+    if (why[t] == kBroken) return e;
+    if (why[t] == kDensity) {
+      const double was = signed_area2(s.uvs[t][0], s.uvs[t][1], s.uvs[t][2]), now = signed_area2(uvs[0], uvs[1], uvs[2]);
+      if (uvs != s.uvs[t] && ((now > 0) != (was > 0) || e > density_error_bound(t))) return std::numeric_limits<double>::infinity();
+      // The band first (its host's density and its area are the same whichever map it takes), then the error.
+      return 1000 * beyond_band(measured.faces[t].density_ratio * std::abs(now / was)) + e;
+    }
     // Turned against the judged source face as seen from the face (reversed over its back).
     const Index h = measured.faces[t].judged_against;
     const Triangle& f = s.triangles[t];
@@ -1406,22 +1434,25 @@ std::optional<metrics::UVFidelity> map_faces_by_one_source_face(const uv::Source
   };
   uv::UVSurface next = s;
   std::vector<Index> changed = uv::take_best_source_face_maps(atlas, next, faces, error);
-  nlohmann::json r = {{"candidates", {{"broken", broken}, {"flipped", flipped}}},
+  nlohmann::json r = {{"candidates", {{"broken", broken}, {"flipped", flipped}, {"density", density}}},
                       {"broken_faces", {{"before", before.broken_faces}}},
                       {"flipped_faces", {{"before", before.flipped_faces}}}};
-  const double flip_bound = 0.5 * fo.broken_texels;
   const metrics::UVFidelity g =
       give_back_worse_faces(atlas, s, next, changed, fo, [&](Index t, const metrics::FaceFidelity& now) {
         const metrics::FaceFidelity& was = measured.faces[t];
-        const bool better = mend_flip[t] ? !now.flipped && !(now.max_error > std::max<double>(was.max_error, flip_bound))
-                                         : !(now.flipped && !was.flipped) && now.max_error < was.max_error;
-        return !better;
+        switch (why[t]) {
+          case kFlipped: return now.flipped || now.max_error > std::max<double>(was.max_error, flip_bound);
+          case kDensity:
+            return now.flipped || now.max_error > density_error_bound(t) || !(now.max_error <= fo.broken_texels) ||
+                   !(beyond_band(now.density_ratio) < beyond_band(was.density_ratio));
+          default: return (now.flipped && !was.flipped) || !(now.max_error < was.max_error);
+        }
       });
   r["mapped_faces"] = changed.size();
   const auto& after = g.transferred;
   const bool kept = !changed.empty() && after.broken_faces <= before.broken_faces && after.flipped_faces <= before.flipped_faces &&
                     (after.broken_faces < before.broken_faces || after.flipped_faces < before.flipped_faces ||
-                     after.max < before.max);
+                     after.density_outside < before.density_outside || after.max < before.max);
   if (!changed.empty()) {
     r["broken_faces"]["after"] = after.broken_faces;
     r["flipped_faces"]["after"] = after.flipped_faces;
