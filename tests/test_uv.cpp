@@ -1987,7 +1987,10 @@ TEST(UVTransfer, NearestOnSpotShowsBrokenFacesAndCutRemovesAlmostAll) {
   // Slivers beside the seams whose UVs turned against their host took the host's map (14
   // flipped before), and the source's own folds are counted apart.
   EXPECT_EQ(c["flipped_faces"].get<std::size_t>(), 0u);
-  EXPECT_GE(c["density_ratio"]["inside_percent"].get<double>(), 99.8);  // 99.90 measured
+  // Density in [0.5, 2]: 99.95% measured, 99.98% since the faces outside the band take one
+  // source face's map where it serves (23 -> 9 outside).
+  EXPECT_GE(c["density_ratio"]["inside_percent"].get<double>(), 99.95);
+  EXPECT_TRUE(cut["parts"][0]["uv"]["cut"]["one_source_face"]["kept"].get<bool>());
   EXPECT_TRUE(cut["total"]["simulation_ready"].get<bool>());
   EXPECT_TRUE(cut["parts"][0]["uv"]["cut"]["remeshed"].get<bool>());
   // No angle under 10 degrees (11.2 measured; 12.8 before the sliver clean-up kept every triangle
@@ -2139,8 +2142,10 @@ INSTANTIATE_TEST_SUITE_P(Data, UVCutModel,
                          // texels where the 65-degree crease of the muzzle runs along a seam,
                          // 1.77 since the points off the source move onto it; density 99.906%,
                          // smallest angle 6.1.
+                         // Spot quadrangulated: density 99.98% since the faces outside the
+                         // band take one source face's map where it serves.
                          ::testing::Values(CutBounds{"classic_uv/bob_tri.obj", 0.1, 99.9, 8.0, 0.5, 2.0, 0.0},
-                                           CutBounds{"classic_uv/spot_quadrangulated.obj", 0.01, 99.9, 5.0, 0.5, 2.0, 0.0},
+                                           CutBounds{"classic_uv/spot_quadrangulated.obj", 0.01, 99.95, 5.0, 0.5, 2.0, 0.0},
                                            CutBounds{"anatomical_uv/sofa_tongue.obj", 0.5, 99.9, 12.0, 0.5, 2.0, 0.0},
                                            // body: 9 broken faces (0.018%), max 8.7 before the
                                            // faces over jumps of the map that the cut left whole

@@ -1383,7 +1383,8 @@ std::optional<metrics::UVFidelity> map_faces_by_one_source_face(const uv::Source
                                                                 const metrics::UVFidelity& measured,
                                                                 const metrics::UVFidelityOptions& fo, nlohmann::json& report) {
   const auto& before = measured.transferred;
-  if (before.broken_faces + before.flipped_faces == 0 || measured.faces.size() != s.triangles.size()) return std::nullopt;
+  if (before.broken_faces + before.flipped_faces + before.density_outside == 0 || measured.faces.size() != s.triangles.size())
+    return std::nullopt;
   const auto t0 = Clock::now();
   const double flip_bound = 0.5 * fo.broken_texels;
   // How far a density ratio lies outside the band, in |log ratio| beyond the limit (0: inside).
@@ -1921,7 +1922,8 @@ void transfer_part_uvs(Part& part, uv::TransferMode mode, const Mesh& tri, const
   j["contact_faces"] = std::count(s.created.begin(), s.created.end(), uv::kCreatedContact);
   part.uv_fidelity = measured && s.created == transfer_flags ? std::move(*measured) : metrics::measure_uv_fidelity(atlas, s, fo);
   // Last, on the faces these figures count: the broken ones are re-cut, or take the one source
-  // face's map that serves them better, and the flipped ones a source face's map.
+  // face's map that serves them better (as do flipped ones and faces outside the density band),
+  // and the flipped ones left a source face's map.
   if (mode == uv::TransferMode::cut && !j.contains("fallback")) {
     // The re-cut once more: the later steps (the move onto the source, the crease step) and the
     // flags these figures add leave other faces broken than those it saw.
