@@ -927,6 +927,93 @@ TEST(SourceAtlas, SurfaceOverAClosedGapOrFarFromTheSourceIsCreated) {
   for (std::size_t t = 0; t < step.triangles.size(); ++t) EXPECT_EQ(step.created[t], uv::kCreatedFar) << "triangle " << t;
 }
 
+TEST(SourceAtlas, TheWallStageOneWrapsRoundARimOfTheSourceIsCreated) {
+  // An open sheet z = 0 over [0, 1]^2, and the same sheet with a flap folded back over it at
+  // x = 1 (turned by 170 degrees there) or bent up like a box's side (by 90: a crease, no rim).
+  // Stage 1 gives the sheet a thickness and wraps its rims in rounded walls, whose faces turn
+  // from the sheet by 60 to 90 degrees: surface the source does not have. Faces turned as much
+  // away from any rim are the source's (stage 1 rounding a crease); so are faces turned less.
+  const double pi = 3.14159265358979323846;
+  auto sheet = [&](double flap_degrees) {
+    Mesh m;
+    m.part_names = {"sheet"};
+    const int n = 8;
+    auto add_grid = [&](auto position) {
+      const Index first = static_cast<Index>(m.points.size());
+      for (int j = 0; j <= n; ++j)
+        for (int i = 0; i <= n; ++i) {
+          m.points.push_back(position(double(i) / n, double(j) / n));
+          m.uvs.emplace_back(0.05 + 0.9 * m.points.back().x() * 0.5 + (first ? 0.5 : 0.0), 0.05 + 0.9 * double(j) / n);
+        }
+      for (int j = 0; j < n; ++j)
+        for (int i = 0; i < n; ++i) {
+          const Index a = first + Index(j * (n + 1) + i);
+          const Index q[4] = {a, a + 1, a + Index(n + 2), a + Index(n + 1)};
+          m.add_face(q, q, 4, 0, kNone);
+        }
+    };
+    add_grid([](double x, double y) { return Vec3(x, y, 0); });
+    if (flap_degrees > 0) {
+      const double a = (180 - flap_degrees) * pi / 180;  // the flap runs back from x = 1 at this angle
+      add_grid([&](double s, double y) { return Vec3(1 - (1 - s) * std::cos(a), y, (1 - s) * std::sin(a)); });
+    }
+    return uv::SourceAtlas(triangulate(m), {});
+  };
+  // Small triangles at a centroid, facing a way.
+  auto faces = [](const std::vector<std::pair<Vec3, Vec3>>& at) {
+    uv::UVSurface s;
+    for (const auto& [c, normal] : at) {
+      const Vec3 u = normal.unitOrthogonal() * 0.005, v = normal.cross(u);
+      const Index k = static_cast<Index>(s.points.size());
+      s.points.push_back(c + u);
+      s.points.push_back(c + v - 0.5 * u);
+      s.points.push_back(c - v - 0.5 * u);
+      s.triangles.push_back({k, k + 1, k + 2});
+    }
+    return s;
+  };
+  const double created_distance = 0.05;  // rims reach twice as far
+  const Vec3 at_rim(1.01, 0.5, 0.02), inside(0.5, 0.5, 0.02), near_rim(0.93, 0.5, 0.02), off_rim(0.85, 0.5, 0.02);
+  // Turned towards +x from the way the sheet faces (the atlas orients it, up or down).
+  Vec3 up;
+  auto turned = [&](double degrees) { return Vec3(std::sin(degrees * pi / 180) * Vec3::UnitX() + std::cos(degrees * pi / 180) * up); };
+  {
+    const uv::SourceAtlas open = sheet(0);
+    up = open.normal(open.locate(inside).triangle);
+    uv::UVSurface s = faces({{at_rim, turned(65)}, {at_rim, turned(50)}, {near_rim, turned(65)}, {off_rim, turned(65)},
+                             {inside, turned(65)}, {inside, turned(0)}});
+    uv::flag_created(open, s, created_distance);
+    EXPECT_EQ(s.created[0], uv::kCreatedRim);
+    EXPECT_EQ(s.created[1], 0) << "turned under 60 degrees";
+    EXPECT_EQ(s.created[2], uv::kCreatedRim);
+    EXPECT_EQ(s.created[3], 0) << "farther than twice created_distance from the rim";
+    EXPECT_EQ(s.created[4], 0) << "no rim near";
+    EXPECT_EQ(s.created[5], 0);
+    // The figures' other rule comes first: turned past 75 degrees, the face spans a gap.
+    uv::UVSurface wall = faces({{at_rim, turned(85)}});
+    uv::flag_created(open, wall, created_distance);
+    EXPECT_EQ(wall.created[0], uv::kCreatedTurned);
+    // The transfers do not judge turns, only distance.
+    uv::flag_created(open, s, created_distance, false);
+    for (char c : s.created) EXPECT_EQ(c, 0);
+  }
+  {
+    const uv::SourceAtlas folded = sheet(170);
+    up = folded.normal(folded.locate(inside).triangle);
+    uv::UVSurface s = faces({{Vec3(1.02, 0.5, 0.04), turned(65)}, {inside, turned(65)}});
+    uv::flag_created(folded, s, created_distance);
+    EXPECT_EQ(s.created[0], uv::kCreatedRim) << "over the fold";
+    EXPECT_EQ(s.created[1], 0);
+  }
+  {
+    const uv::SourceAtlas box = sheet(90);
+    up = box.normal(box.locate(inside).triangle);
+    uv::UVSurface s = faces({{Vec3(1.02, 0.5, -0.02), turned(65)}});
+    uv::flag_created(box, s, created_distance);
+    EXPECT_EQ(s.created[0], 0) << "a crease of 90 degrees is no rim";
+  }
+}
+
 TEST(SourceAtlas, ATriangleAlongASeamTakesTheChartItsInsideLiesOn) {
   // The unit square as two charts, x < 0.5 mapped to u in [0.05, 0.3] and x > 0.5 to u in
   // [0.7, 0.95], so the seam x = 0.5 parts them by 400 texels at 1024^2. Around the seam points
@@ -2027,13 +2114,13 @@ TEST(UVTransfer, BisectionStopsWhereSmallerTrianglesDoNotHelp) {
   // Last, broken and flipped faces that one source face's map serves better take it (93 -> 73
   // broken measured: 0.29% -> 0.23%, max 17.1 -> 12.5 texels; 74 -> 23 flipped at the step, 47
   // -> 20 in the end; outside the density band 1613 -> 733 at the step, 93.99% -> 97.24% in the
-  // figures).
+  // figures; 97.48% since the walls round the rims of its sheets count as created).
   const auto& one = part["uv"]["cut"]["one_source_face"];
   EXPECT_TRUE(one["kept"].get<bool>()) << one.dump();
   EXPECT_LT(one["broken_faces"]["after"].get<double>(), 0.9 * one["broken_faces"]["before"].get<double>()) << one.dump();
   EXPECT_LT(one["flipped_faces"]["after"].get<double>(), 0.5 * one["flipped_faces"]["before"].get<double>()) << one.dump();
   EXPECT_LT(transferred(cut)["broken_faces_percent"].get<double>(), 0.3);
-  EXPECT_GT(transferred(cut)["density_ratio"]["inside_percent"].get<double>(), 97.0);
+  EXPECT_GT(transferred(cut)["density_ratio"]["inside_percent"].get<double>(), 97.3);
   EXPECT_TRUE(cut["total"]["simulation_ready"].get<bool>());
 }
 
@@ -2163,22 +2250,28 @@ INSTANTIATE_TEST_SUITE_P(Data, UVCutModel,
                                            // (0.016%; 14 before); none broken, max 3.9, since
                                            // that face is cut by its closest points (smallest
                                            // angle 3.53 -> 1.66, a piece of it); density
-                                           // 95.74% -> 96.56% by one source face's map.
-                                           CutBounds{"classic_uv/blub_control_mesh.obj", 0.001, 96.3, 1.5, 2.0, 4.0, 0.03},
+                                           // 95.74% -> 96.56% by one source face's map,
+                                           // 97.78% (3 flipped) since the walls round the
+                                           // rims of its fins count as created (754 faces).
+                                           CutBounds{"classic_uv/blub_control_mesh.obj", 0.001, 97.5, 1.5, 2.0, 4.0, 0.02},
                                            // The milk truck (glTF, three parts): 4 broken
                                            // faces, max 40.1 texels (chords over its plates
                                            // thinner than a voxel, wrapped by one chart) before
                                            // one source face's map served three and the fourth
                                            // was cut by its closest points: none, max 3.3; p99
                                            // 0.40, density 98.98% (99.06% by one source
-                                           // face's map), smallest angle 0.55.
-                                           CutBounds{"classic_uv/CesiumMilkTruck.glb", 0.001, 98.9, 0.4, 0.5, 4.0, 0.01},
+                                           // face's map), smallest angle 0.55; 99.09% with
+                                           // the walls round its rims created (56 faces).
+                                           CutBounds{"classic_uv/CesiumMilkTruck.glb", 0.001, 99.0, 0.4, 0.5, 4.0, 0.01},
                                            // sofa_raptor: 2 broken faces (max 9.0 texels),
                                            // chords over its plates thinner than a voxel, before
                                            // they took one source face's map: none, max 2.9;
                                            // p99 0.41, density 99.70%, 1 flipped, angle 2.66;
-                                           // density 99.91% by one source face's map.
-                                           CutBounds{"broken_uv/sofa_raptor_8kp.obj", 0.001, 99.85, 2.0, 0.5, 4.0, 0.01},
+                                           // density 99.91% by one source face's map; 99.94%
+                                           // and none flipped since the walls round the rims
+                                           // of its plates count as created (134 faces; the
+                                           // flipped one among them).
+                                           CutBounds{"broken_uv/sofa_raptor_8kp.obj", 0.001, 99.9, 2.0, 0.5, 4.0, 0.0},
                                            // sofa_head: max 90.8 texels (an ear whose surface stage 1
                                            // turned back took UVs 2.3 units off) before a chart's
                                            // closest host was preferred to a farther part of it
@@ -2187,8 +2280,10 @@ INSTANTIATE_TEST_SUITE_P(Data, UVCutModel,
                                            // since the re-cut tiles that face by the source
                                            // triangles under it, no broken face, max 2.2,
                                            // angle 1.83 (a piece of it); density 99.27% ->
-                                           // 99.38% by one source face's map.
-                                           CutBounds{"anatomical_uv/sofa_head.obj", 0.001, 99.3, 1.5, 0.5, 3.0, 0.2},
+                                           // 99.38% by one source face's map; 99.97% since
+                                           // the wall round the neck's open rim counts as
+                                           // created (522 faces, 179 of the 184 outside).
+                                           CutBounds{"anatomical_uv/sofa_head.obj", 0.001, 99.9, 1.5, 0.5, 3.0, 0.0},
                                            // The assimp spider (UVs outside [0, 1], 768^2): its
                                            // legs' creases cut (bend cuts), measured 0.005%
                                            // broken (12 of 265,128 faces; 0.42% before), p99
@@ -2198,8 +2293,9 @@ INSTANTIATE_TEST_SUITE_P(Data, UVCutModel,
                                            // since the re-cut runs again last and one source
                                            // face's map serves faces over jumps of the map and
                                            // flipped ones; density 98.05% -> 98.38% by one
-                                           // source face's map.
-                                           CutBounds{"broken_uv/assimp_spider/spider.obj", 0.002, 98.2, 0.01, 1.0, 6.0, 0.01}),
+                                           // source face's map; 98.84% with the walls round
+                                           // its rims created (1054 faces).
+                                           CutBounds{"broken_uv/assimp_spider/spider.obj", 0.002, 98.7, 0.01, 1.0, 6.0, 0.01}),
                          [](const auto& info) { return ::simready::test::test_name_from_path(info.param.path); });
 
 TEST(UVTransfer, MakehumanWithHelpersComesOutDisjointWithItsSkinMapped) {

@@ -1920,6 +1920,7 @@ void transfer_part_uvs(Part& part, uv::TransferMode mode, const Mesh& tri, const
   const std::vector<char> transfer_flags = s.created;
   uv::flag_created(atlas, s, to.created_distance, true, cut_against);
   j["contact_faces"] = std::count(s.created.begin(), s.created.end(), uv::kCreatedContact);
+  j["rim_faces"] = std::count(s.created.begin(), s.created.end(), uv::kCreatedRim);
   part.uv_fidelity = measured && s.created == transfer_flags ? std::move(*measured) : metrics::measure_uv_fidelity(atlas, s, fo);
   // Last, on the faces these figures count: the broken ones are re-cut, or take the one source
   // face's map that serves them better (as do flipped ones and faces outside the density band),

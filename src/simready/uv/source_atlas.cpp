@@ -310,6 +310,7 @@ SourceAtlas::SourceAtlas(const Mesh& tri, const std::vector<Index>& parts, const
   std::vector<std::vector<std::pair<Index, double>>> interior(np);
   std::vector<std::pair<Index, Index>> slits;
   std::vector<std::array<Index, 4>> edge_faces;  // lo, hi, f, g of two-face edges
+  std::vector<std::pair<Index, Index>> rim_edges;  // open boundaries, then folds (see distance_to_rim)
   for (std::size_t i = 0; i < edges.size();) {
     std::size_t j = i + 1;
     while (j < edges.size() && edges[j].lo == edges[i].lo && edges[j].hi == edges[i].hi) ++j;
@@ -337,6 +338,7 @@ SourceAtlas::SourceAtlas(const Mesh& tri, const std::vector<Index>& parts, const
       }
     }
     if (barrier) on_barrier[lo] = on_barrier[hi] = 1;
+    if (j - i == 1) rim_edges.emplace_back(lo, hi);
     i = j;
   }
   // Sheets: a slit (a seam that ends inside its chart) does not separate its chart, so the cut
@@ -456,6 +458,16 @@ SourceAtlas::SourceAtlas(const Mesh& tri, const std::vector<Index>& parts, const
   host_.assign(n, 1);
   num_hosts_ = n;
   build_tree();
+  // Rims: the open boundaries and the folds where the surface turns back on itself, as
+  // degenerate triangles (a, b, b), whose closest points are those of the segments.
+  const double fold = std::cos(kRimFoldDegrees * M_PI / 180.0);
+  for (const auto& [lo, hi, f, g] : edge_faces)
+    if (normal_[f].dot(normal_[g]) < fold) rim_edges.emplace_back(lo, hi);
+  if (!rim_edges.empty()) {
+    std::vector<Triangle> rt;
+    for (const auto& [a, b] : rim_edges) rt.push_back({a, b, b});
+    rim_tree_ = std::make_unique<TriangleBVH>(points_, std::move(rt));
+  }
   // Junctions: points whose triangles belong to three or more charts.
   std::vector<std::vector<Index>> around(points_.size());
   for (Index f = 0; f < n; ++f)
@@ -480,6 +492,12 @@ const SourceAtlas::Junction* SourceAtlas::nearest_junction(const Vec3& query, do
   if (!junction_tree_) return nullptr;
   const TriangleBVH::Hit h = junction_tree_->closest_point(query, max_distance);
   return h.triangle == kNone ? nullptr : &junctions_[h.triangle];
+}
+
+double SourceAtlas::distance_to_rim(const Vec3& query, double max_distance) const {
+  if (!rim_tree_) return std::numeric_limits<double>::infinity();
+  const TriangleBVH::Hit h = rim_tree_->closest_point(query, max_distance);
+  return h.triangle == kNone ? std::numeric_limits<double>::infinity() : std::sqrt(h.squared_distance);
 }
 
 SourceAtlas::~SourceAtlas() = default;

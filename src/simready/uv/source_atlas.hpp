@@ -129,6 +129,13 @@ class SourceAtlas {
   /// The junction closest to \p query within \p max_distance, or null.
   const Junction* nearest_junction(const Vec3& query, double max_distance) const;
   std::size_t num_junctions() const { return junctions_.size(); }
+
+  /// Distance from \p query to the nearest rim of the source: an open boundary edge, or a fold
+  /// edge whose two triangles turn by more than kRimFoldDegrees (a sheet folded back on itself).
+  /// The source has no surface beyond a rim, and stage 1 wraps it in a rounded wall of its own.
+  /// Infinity when no rim lies within \p max_distance.
+  double distance_to_rim(const Vec3& query, double max_distance) const;
+  static constexpr double kRimFoldDegrees = 135;
   std::size_t slit_edges() const { return slit_edges_; }
   /// Edges inside charts cut because the map bends there (BendCuts), counted apart from the slits
   /// they are cut as.
@@ -164,6 +171,7 @@ class SourceAtlas {
   double typical_edge_ = 0;
   std::vector<Junction> junctions_;
   std::unique_ptr<TriangleBVH> junction_tree_;  ///< one degenerate triangle per junction
+  std::unique_ptr<TriangleBVH> rim_tree_;      ///< one degenerate triangle per rim edge
 };
 
 }  // namespace simready::uv

@@ -395,9 +395,9 @@ namespace {
 
 /// \p normal turned from its host's by more than kCreatedFacingDegrees and less than
 /// kSheetBackDegrees. A zero normal (a degenerate triangle) has no facing to judge.
-bool turned_away(const SourceAtlas& atlas, const Vec3& normal, const Host& host) {
-  static const double turned = std::cos(kCreatedFacingDegrees * M_PI / 180.0),
-                      back = std::cos(kSheetBackDegrees * M_PI / 180.0);
+bool turned_away(const SourceAtlas& atlas, const Vec3& normal, const Host& host,
+                 double degrees = kCreatedFacingDegrees) {
+  const double turned = std::cos(degrees * M_PI / 180.0), back = std::cos(kSheetBackDegrees * M_PI / 180.0);
   if (!(normal.squaredNorm() > 0)) return false;
   const double facing = normal.dot(atlas.normal(host.triangle));
   return facing < turned && facing > back;
@@ -413,6 +413,7 @@ void flag_created(const SourceAtlas& atlas, UVSurface& s, double created_distanc
   // sheet thinner than a voxel is a staircase whose steps face every way, but the surface they
   // make faces the sheet.
   const std::vector<Vec3> normals = turned ? vertex_normals(s.points, s.triangles) : std::vector<Vec3>();
+  const double rim_reach = kRimReach * created_distance;
   parallel_for(s.triangles.size(), [&](std::size_t t) {
     const Triangle& tri = s.triangles[t];
     const Vec3 c = centroid(s.points, tri), own = face_normal(s.points, tri);
@@ -426,10 +427,16 @@ void flag_created(const SourceAtlas& atlas, UVSurface& s, double created_distanc
       s.created[t] = kCreatedContact;
       return;
     }
-    if (!turned || !turned_away(atlas, own, h)) return;
-    Vec3 around = normals[tri[0]] + normals[tri[1]] + normals[tri[2]];
-    around = around.squaredNorm() > 0 ? Vec3(around.normalized()) : own;
-    if (around == own || on_created_surface(atlas, c, around, created_distance)) s.created[t] = kCreatedTurned;
+    if (!turned || !turned_away(atlas, own, h, kRimFacingDegrees)) return;
+    if (turned_away(atlas, own, h)) {
+      Vec3 around = normals[tri[0]] + normals[tri[1]] + normals[tri[2]];
+      around = around.squaredNorm() > 0 ? Vec3(around.normalized()) : own;
+      if (around == own || on_created_surface(atlas, c, around, created_distance)) {
+        s.created[t] = kCreatedTurned;
+        return;
+      }
+    }
+    if (atlas.distance_to_rim(c, rim_reach) <= rim_reach) s.created[t] = kCreatedRim;
   });
 }
 

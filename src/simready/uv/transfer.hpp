@@ -164,7 +164,7 @@ std::size_t relabel_seam_triangles(const SourceAtlas& atlas, UVSurface& s, const
                                    const std::function<double(Index, const std::array<Vec2, 3>&)>& error);
 
 /// UVSurface::created values.
-constexpr char kCreatedFar = 1, kCreatedTurned = 2, kCreatedContact = 3;
+constexpr char kCreatedFar = 1, kCreatedTurned = 2, kCreatedContact = 3, kCreatedRim = 4;
 
 /// Whether a target triangle with this centroid and unit normal lies on surface stage 1 created,
 /// where the source has none to take UVs from:
@@ -181,8 +181,17 @@ constexpr char kCreatedFar = 1, kCreatedTurned = 2, kCreatedContact = 3;
 bool on_created_surface(const SourceAtlas& atlas, const Vec3& centroid, const Vec3& normal, double created_distance);
 constexpr double kCreatedFacingDegrees = 75, kSheetBackDegrees = 135;
 
+/// Rims (SourceAtlas::distance_to_rim): a triangle turned more than kRimFacingDegrees (and less
+/// than kSheetBackDegrees) from its closest host whose centroid lies within kRimReach times
+/// created_distance of an open boundary or a fold of the source wraps that rim: stage 1 gave the
+/// zero-thickness edge of a sheet a rounded wall of its own (sofa_head's neck, 0.6% of its faces),
+/// where the source's texture, seen from the wall, is squeezed to the rim's line (under half its
+/// density past 60 degrees).
+constexpr double kRimFacingDegrees = 60, kRimReach = 2;
+
 /// s.created[t] for every triangle, for the figures of a final surface: kCreatedFar beyond
-/// created_distance, kCreatedTurned where on_created_surface holds at its centroid both with its
+/// created_distance, kCreatedRim over a rim of the source (see kRimFacingDegrees),
+/// kCreatedTurned where on_created_surface holds at its centroid both with its
 /// own normal and with the mean of its corners' vertex normals (the surface around it, so that
 /// the steps of a staircase isosurface over a thin sheet are judged by the way the surface
 /// faces). The transfers themselves flag only kCreatedFar (\p turned false): the turned
