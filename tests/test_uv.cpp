@@ -2261,8 +2261,10 @@ INSTANTIATE_TEST_SUITE_P(Data, UVCutModel,
                                            // was cut by its closest points: none, max 3.3; p99
                                            // 0.40, density 98.98% (99.06% by one source
                                            // face's map), smallest angle 0.55; 99.09% with
-                                           // the walls round its rims created (56 faces).
-                                           CutBounds{"classic_uv/CesiumMilkTruck.glb", 0.001, 99.0, 0.4, 0.5, 4.0, 0.01},
+                                           // the walls round its rims created (56 faces);
+                                           // max 1.94 since the faces over 2 texels are re-cut
+                                           // last.
+                                           CutBounds{"classic_uv/CesiumMilkTruck.glb", 0.001, 99.0, 0.4, 0.5, 2.0, 0.01},
                                            // sofa_raptor: 2 broken faces (max 9.0 texels),
                                            // chords over its plates thinner than a voxel, before
                                            // they took one source face's map: none, max 2.9;
@@ -2270,8 +2272,9 @@ INSTANTIATE_TEST_SUITE_P(Data, UVCutModel,
                                            // density 99.91% by one source face's map; 99.94%
                                            // and none flipped since the walls round the rims
                                            // of its plates count as created (134 faces; the
-                                           // flipped one among them).
-                                           CutBounds{"broken_uv/sofa_raptor_8kp.obj", 0.001, 99.9, 2.0, 0.5, 4.0, 0.0},
+                                           // flipped one among them); max 2.37 since the
+                                           // faces over 2 texels are re-cut last.
+                                           CutBounds{"broken_uv/sofa_raptor_8kp.obj", 0.001, 99.9, 2.0, 0.5, 2.5, 0.0},
                                            // sofa_head: max 90.8 texels (an ear whose surface stage 1
                                            // turned back took UVs 2.3 units off) before a chart's
                                            // closest host was preferred to a farther part of it
@@ -2282,8 +2285,11 @@ INSTANTIATE_TEST_SUITE_P(Data, UVCutModel,
                                            // angle 1.83 (a piece of it); density 99.27% ->
                                            // 99.38% by one source face's map; 99.97% since
                                            // the wall round the neck's open rim counts as
-                                           // created (522 faces, 179 of the 184 outside).
-                                           CutBounds{"anatomical_uv/sofa_head.obj", 0.001, 99.9, 1.5, 0.5, 3.0, 0.0},
+                                           // created (522 faces, 179 of the 184 outside);
+                                           // max 1.89 since its faces over 2 texels (over a
+                                           // quad whose two triangles map differently) are
+                                           // split last: the acceptance met.
+                                           CutBounds{"anatomical_uv/sofa_head.obj", 0.001, 99.9, 1.5, 0.5, 2.0, 0.0},
                                            // The assimp spider (UVs outside [0, 1], 768^2): its
                                            // legs' creases cut (bend cuts), measured 0.005%
                                            // broken (12 of 265,128 faces; 0.42% before), p99

@@ -813,13 +813,16 @@ std::optional<metrics::UVFidelity> refine_uv_cut(Part& part, const uv::SourceAtl
 /// (a seam the cut missed) are not split. A round whose halves come out broken (a new vertex took
 /// a bad UV: the midpoint of a chord along a curved seam lies on the other chart's side) is done
 /// again without those edges, once. The result is verified again, and dropped when it does not
-/// verify or when split halves still come out broken (over 0.5% of their area).
+/// verify or when split halves still come out broken (over 0.5% of their area). With
+/// \p transferred_only, triangles on created surface are not split (the figures judge them apart),
+/// and the result is dropped unless its transferred surface's largest error is smaller, with no
+/// more faces broken, flipped or outside the density band.
 /// \pre part.result is s's surface, verified; \p measured is s's fidelity
 /// \return s's fidelity on return, or none when s is left as it was
 std::optional<metrics::UVFidelity> bisect_uv_strays(Part& part, const uv::SourceAtlas& atlas, uv::UVSurface& s,
                                                     const metrics::UVFidelity& measured, const metrics::UVFidelityOptions& fo,
                                                     double tolerance, double min_length, const ConvertOptions& options,
-                                                    double* tetgen_seconds, nlohmann::json& report) {
+                                                    double* tetgen_seconds, nlohmann::json& report, bool transferred_only = false) {
   if (!(tolerance > 0)) return std::nullopt;
   uv::UVSurface next = s;
   metrics::UVFidelity f = measured;
@@ -828,7 +831,9 @@ std::optional<metrics::UVFidelity> bisect_uv_strays(Part& part, const uv::Source
   int rounds = 0;
   auto count_over = [&](const metrics::UVFidelity& g) {
     return static_cast<std::size_t>(
-        std::count_if(g.faces.begin(), g.faces.end(), [&](const metrics::FaceFidelity& x) { return x.max_error > tolerance; }));
+        std::count_if(g.faces.begin(), g.faces.end(), [&](const metrics::FaceFidelity& x) {
+          return x.max_error > tolerance && !(transferred_only && next.created[&x - g.faces.data()]);
+        }));
   };
   const std::size_t first_over = count_over(f);
   // The share of the surface's area the rounds work on: over the tolerance, not broken. Where a
@@ -839,7 +844,8 @@ std::optional<metrics::UVFidelity> bisect_uv_strays(Part& part, const uv::Source
     for (std::size_t t = 0; t < u.triangles.size(); ++t) {
       const double area = triangle_normal(u.points, u.triangles[t]).norm();
       all += area;
-      if (g.faces[t].max_error > tolerance && g.faces[t].max_error <= fo.broken_texels) over += area;
+      if (g.faces[t].max_error > tolerance && g.faces[t].max_error <= fo.broken_texels && !(transferred_only && u.created[t]))
+        over += area;
     }
     return all > 0 ? over / all : 0.0;
   };
@@ -879,7 +885,8 @@ std::optional<metrics::UVFidelity> bisect_uv_strays(Part& part, const uv::Source
     auto broken = [&](Index t) { return f.faces[t].max_error > fo.broken_texels; };
     std::vector<std::pair<float, Index>> over;
     for (std::size_t t = 0; t < nt; ++t)
-      if (f.faces[t].max_error > tolerance && !broken(static_cast<Index>(t))) over.push_back({f.faces[t].max_error, static_cast<Index>(t)});
+      if (f.faces[t].max_error > tolerance && !broken(static_cast<Index>(t)) && !(transferred_only && next.created[t]))
+        over.push_back({f.faces[t].max_error, static_cast<Index>(t)});
     if (over.empty()) break;
     std::sort(over.rbegin(), over.rend());  // the worst first
     std::vector<char> touched(nt, 0);
@@ -1025,9 +1032,16 @@ std::optional<metrics::UVFidelity> bisect_uv_strays(Part& part, const uv::Source
     if (f.faces[t].max_error > fo.broken_texels) broken_split_area += area;
   }
   r["broken_split_area_percent"] = split_area > 0 ? 100 * broken_split_area / split_area : 0.0;
-  // The cheap check first: verifying runs TetGen.
-  if (broken_split_area > 0.005 * split_area || !verify_part(part, options.run_tetgen, tetgen_seconds)) {
-    r["dropped"] = part.failures.empty() ? "broken halves" : "not simulation ready (" + part.failures.front() + ")";
+  // On the figures' own faces, the splits must lower the largest error and leave no more faces
+  // broken, flipped or outside the density band (a midpoint across a thin strip of the source
+  // takes UVs off both halves).
+  const metrics::UVErrorSummary &was = measured.transferred, &now = f.transferred;
+  const bool worse = transferred_only && (now.broken_faces > was.broken_faces || now.flipped_faces > was.flipped_faces ||
+                                          now.density_outside > was.density_outside || !(now.max < was.max));
+  // The cheap checks first: verifying runs TetGen.
+  if (worse || broken_split_area > 0.005 * split_area || !verify_part(part, options.run_tetgen, tetgen_seconds)) {
+    r["dropped"] = worse ? "more faces broken, flipped or outside the density band, or no smaller largest error"
+                   : part.failures.empty() ? "broken halves" : "not simulation ready (" + part.failures.front() + ")";
     restore_verified(part, std::move(verified));
     report["bisected_uv"] = std::move(r);
     return std::nullopt;
@@ -1153,14 +1167,19 @@ std::optional<metrics::UVFidelity> split_off_chart_faces(Part& part, const uv::S
 /// try before re-cut cleanly). Kept when fewer faces are broken in all (or as many with a
 /// smaller largest error), no more flipped, and the surface still verifies (positions do not
 /// change; triangles do). The report's after-figures are the tried ones; "kept" says which.
+/// With \p over_texels > 0 the faces over it are re-cut instead, a piece over it counting as
+/// broken, and the result is kept only with no more faces outside the density band too.
 /// \pre part.result is s's surface, verified; \p measured is s's fidelity
 /// \return s's fidelity on return, or none when s is left as it was
 std::optional<metrics::UVFidelity> recut_broken_faces(Part& part, const uv::SourceAtlas& atlas, uv::UVSurface& s,
                                                       const metrics::UVFidelity& measured,
                                                       const metrics::UVFidelityOptions& fo, double voxel,
                                                       const ConvertOptions& options, double* tetgen_seconds,
-                                                      nlohmann::json& report) {
-  if (measured.transferred.broken_faces == 0 || measured.faces.size() != s.triangles.size()) return std::nullopt;
+                                                      nlohmann::json& report, double over_texels = 0) {
+  // The faces re-cut: the broken ones, or with over_texels those over it (none broken then).
+  const bool broken_only = !(over_texels > 0);
+  if (broken_only) over_texels = fo.broken_texels;
+  if (!(measured.transferred.max > over_texels) || measured.faces.size() != s.triangles.size()) return std::nullopt;
   const auto t0 = Clock::now();
   uv::RecutOptions ro;
   // A face over a crease the level set rounded lies up to about a voxel off the source faces
@@ -1174,12 +1193,12 @@ std::optional<metrics::UVFidelity> recut_broken_faces(Part& part, const uv::Sour
   std::size_t recut = 0, neighbours = 0, refused = 0, relabelled = 0, given_back = 0, closest_point = 0;
   std::array<std::size_t, 5> refused_why{};  // no source, uncovered, untiled, slivers, open edge
   double smallest_angle = 180;
-  auto bad = [&](const metrics::FaceFidelity& x) { return x.max_error > fo.broken_texels || x.flipped; };
+  auto bad = [&](const metrics::FaceFidelity& x) { return x.max_error > over_texels || x.flipped; };
   int rounds = 0;
   for (; rounds < 3; ++rounds) {
     std::vector<Index> candidates;
     for (Index t = 0; t < next.triangles.size(); ++t)
-      if (!next.created[t] && g.faces[t].max_error > fo.broken_texels) candidates.push_back(t);
+      if (!next.created[t] && g.faces[t].max_error > over_texels) candidates.push_back(t);
     std::sort(candidates.begin(), candidates.end(),
               [&](Index a, Index b) { return g.faces[a].max_error > g.faces[b].max_error; });
     uv::UVSurface trial;
@@ -1238,9 +1257,11 @@ std::optional<metrics::UVFidelity> recut_broken_faces(Part& part, const uv::Sour
     relabelled += done.relabelled;
     closest_point += done.closest_point;
   }
-  // Kept with fewer broken faces in all, or as many and a smaller largest error.
+  // Kept with fewer broken faces in all, or as many and a smaller largest error (and, for faces
+  // over over_texels, no more outside the density band).
   if (!(g.transferred.broken_faces < measured.transferred.broken_faces ||
-        (g.transferred.broken_faces == measured.transferred.broken_faces && g.transferred.max < measured.transferred.max)))
+        (g.transferred.broken_faces == measured.transferred.broken_faces && g.transferred.max < measured.transferred.max)) ||
+      (!broken_only && g.transferred.density_outside > measured.transferred.density_outside))
     rounds = 0;
   nlohmann::json r = {{"kept", rounds > 0},
                       {"recut_faces", recut},
@@ -1472,6 +1493,9 @@ std::optional<metrics::UVFidelity> map_faces_by_one_source_face(const uv::Source
 /// bisect_uv_strays works down to this fraction of --uv-tolerance (the remesh's refinement, to
 /// all of it).
 constexpr double kBisectTolerance = 0.5;
+/// The largest UV error (texels) a transferred face may keep: the last bisection splits the faces
+/// over it.
+constexpr double kLargestErrorTexels = 2.0;
 
 /// The creases and kinks of the source that the cut of \p part cuts like seams (uv::BendCuts).
 uv::BendCuts bend_cuts(const Part& part, const ConvertOptions& options, std::array<double, 2> texels) {
@@ -1933,6 +1957,17 @@ void transfer_part_uvs(Part& part, uv::TransferMode mode, const Mesh& tri, const
     if (auto mapped = map_faces_by_one_source_face(atlas, s, *part.uv_fidelity, fo, j["cut"]))
       part.uv_fidelity = std::move(mapped);
     if (auto mended = mend_flipped_faces(atlas, s, *part.uv_fidelity, fo, j["cut"])) part.uv_fidelity = std::move(mended);
+    // The faces still off the map by more than the largest error we accept, not broken: mostly
+    // faces over a kink of the source's map inside a chart (a quad whose two triangles map
+    // differently), whose error halves with their size.
+    if (auto bisected = bisect_uv_strays(part, atlas, s, *part.uv_fidelity, fo, kLargestErrorTexels, to.min_edge_length, options,
+                                         tetgen_seconds, j["cut"]["last"], true))
+      part.uv_fidelity = std::move(bisected);
+    // Those left over it (across a strip of the source narrower than they are, whose map differs
+    // from its neighbours'), tiled by the source under them.
+    if (auto recut = recut_broken_faces(part, atlas, s, *part.uv_fidelity, fo, voxel, options, tetgen_seconds,
+                                        j["cut"]["last"]["over_largest_error"], kLargestErrorTexels))
+      part.uv_fidelity = std::move(recut);
   }
   j["fidelity"] = metrics::to_json(*part.uv_fidelity);
   j["fidelity_seconds"] = seconds_since(t1);
