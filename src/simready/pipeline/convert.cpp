@@ -829,11 +829,11 @@ std::optional<metrics::UVFidelity> bisect_uv_strays(Part& part, const uv::Source
   std::size_t splits = 0;
   std::vector<char> split(s.triangles.size(), 0);  // per triangle: a half of a split one
   int rounds = 0;
-  auto count_over = [&](const metrics::UVFidelity& g) {
-    return static_cast<std::size_t>(
-        std::count_if(g.faces.begin(), g.faces.end(), [&](const metrics::FaceFidelity& x) {
-          return x.max_error > tolerance && !(transferred_only && next.created[&x - g.faces.data()]);
-        }));
+  auto count_over = [&](const metrics::UVFidelity& g) {  // g measured on next
+    std::size_t over = 0;
+    for (std::size_t t = 0; t < g.faces.size(); ++t)
+      over += g.faces[t].max_error > tolerance && !(transferred_only && next.created[t]);
+    return over;
   };
   const std::size_t first_over = count_over(f);
   // The share of the surface's area the rounds work on: over the tolerance, not broken. Where a

@@ -393,8 +393,9 @@ const char* to_string(TransferMode mode) {
 
 namespace {
 
-/// \p normal turned from its host's by more than kCreatedFacingDegrees and less than
-/// kSheetBackDegrees. A zero normal (a degenerate triangle) has no facing to judge.
+/// \p normal turned from its host's by more than \p degrees (kCreatedFacingDegrees, or
+/// kRimFacingDegrees near a rim) and less than kSheetBackDegrees. A zero normal (a degenerate
+/// triangle) has no facing to judge.
 bool turned_away(const SourceAtlas& atlas, const Vec3& normal, const Host& host,
                  double degrees = kCreatedFacingDegrees) {
   const double turned = std::cos(degrees * M_PI / 180.0), back = std::cos(kSheetBackDegrees * M_PI / 180.0);
