@@ -2252,7 +2252,8 @@ INSTANTIATE_TEST_SUITE_P(Data, UVCutModel,
                                            // angle 3.53 -> 1.66, a piece of it); density
                                            // 95.74% -> 96.56% by one source face's map,
                                            // 97.78% (3 flipped) since the walls round the
-                                           // rims of its fins count as created (754 faces).
+                                           // rims of its fins count as created (uv.rim_faces
+                                           // 457, past the 75-degree rule's).
                                            CutBounds{"classic_uv/blub_control_mesh.obj", 0.001, 97.5, 1.5, 2.0, 4.0, 0.02},
                                            // The milk truck (glTF, three parts): 4 broken
                                            // faces, max 40.1 texels (chords over its plates
@@ -2261,7 +2262,8 @@ INSTANTIATE_TEST_SUITE_P(Data, UVCutModel,
                                            // was cut by its closest points: none, max 3.3; p99
                                            // 0.40, density 98.98% (99.06% by one source
                                            // face's map), smallest angle 0.55; 99.09% with
-                                           // the walls round its rims created (56 faces);
+                                           // the walls round its rims created (uv.rim_faces
+                                           // 41);
                                            // max 1.94 since the faces over 2 texels are re-cut
                                            // last.
                                            CutBounds{"classic_uv/CesiumMilkTruck.glb", 0.001, 99.0, 0.4, 0.5, 2.0, 0.01},
@@ -2271,7 +2273,7 @@ INSTANTIATE_TEST_SUITE_P(Data, UVCutModel,
                                            // p99 0.41, density 99.70%, 1 flipped, angle 2.66;
                                            // density 99.91% by one source face's map; 99.94%
                                            // and none flipped since the walls round the rims
-                                           // of its plates count as created (134 faces; the
+                                           // of its plates count as created (uv.rim_faces 67; the
                                            // flipped one among them); max 2.37 since the
                                            // faces over 2 texels are re-cut last.
                                            CutBounds{"broken_uv/sofa_raptor_8kp.obj", 0.001, 99.9, 2.0, 0.5, 2.5, 0.0},
@@ -2285,7 +2287,8 @@ INSTANTIATE_TEST_SUITE_P(Data, UVCutModel,
                                            // angle 1.83 (a piece of it); density 99.27% ->
                                            // 99.38% by one source face's map; 99.97% since
                                            // the wall round the neck's open rim counts as
-                                           // created (522 faces, 179 of the 184 outside);
+                                           // created (uv.rim_faces 283, besides those the
+                                           // 75-degree rule took; 179 of the 184 outside);
                                            // max 1.89 since its faces over 2 texels (over a
                                            // quad whose two triangles map differently) are
                                            // split last: the acceptance met.
@@ -2300,7 +2303,7 @@ INSTANTIATE_TEST_SUITE_P(Data, UVCutModel,
                                            // face's map serves faces over jumps of the map and
                                            // flipped ones; density 98.05% -> 98.38% by one
                                            // source face's map; 98.84% with the walls round
-                                           // its rims created (1054 faces).
+                                           // its rims created (uv.rim_faces 737).
                                            CutBounds{"broken_uv/assimp_spider/spider.obj", 0.002, 98.7, 0.01, 1.0, 6.0, 0.01}),
                          [](const auto& info) { return ::simready::test::test_name_from_path(info.param.path); });
 

@@ -184,7 +184,7 @@ constexpr double kCreatedFacingDegrees = 75, kSheetBackDegrees = 135;
 /// Rims (SourceAtlas::distance_to_rim): a triangle turned more than kRimFacingDegrees (and less
 /// than kSheetBackDegrees) from its closest host whose centroid lies within kRimReach times
 /// created_distance of an open boundary or a fold of the source wraps that rim: stage 1 gave the
-/// zero-thickness edge of a sheet a rounded wall of its own (sofa_head's neck, 0.6% of its faces),
+/// zero-thickness edge of a sheet a rounded wall of its own (sofa_head's neck, 1.3% of its faces),
 /// where the source's texture, seen from the wall, is squeezed to the rim's line (under half its
 /// density past 60 degrees).
 constexpr double kRimFacingDegrees = 60, kRimReach = 2;
