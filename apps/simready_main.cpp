@@ -500,6 +500,8 @@ int main(int argc, char** argv) {
                       "that bends away; default 0: never)")->check(CLI::NonNegativeNumber);
   convert->add_option("--uv-tolerance", o.uv_tolerance, "Cut: remesh finer where the UVs inside a triangle stray from "
                       "the source's by more than this many texels, bisect them past half of it (default 1; 0: never)")->check(CLI::NonNegativeNumber);
+  convert->add_option("--uv-samples", o.uv_samples, "Area-uniform samples per face on average in the UV error figures, "
+                      "besides 4 fixed ones (default 4; the largest error grows with them)")->check(CLI::Range(0.0, 1024.0));
   convert->add_option("--report", c.report, "Write every figure as JSON");
   convert->add_option("--report-dir", c.report_dir, "Write a visual report: DIR/index.html with renders of every part "
                       "(textured before / after, UV error, distance to the source, UV layout)");
@@ -516,6 +518,9 @@ int main(int argc, char** argv) {
   check->add_option("--texture-size", k.options.texture_size, "Texels per UV unit (default: the source's texture, else 1024)")
       ->check(CLI::PositiveNumber);
   check->add_flag("--texture-clamp", k.options.texture_clamps, "Count UVs a whole texture repeat apart as apart");
+  check->add_option("--uv-samples", k.options.uv_samples, "Area-uniform samples per face on average in the UV error "
+                    "figures, besides 4 fixed ones (default 4, as convert; the largest error grows with them)")
+      ->check(CLI::Range(0.0, 1024.0));
   check->add_flag("--no-tetgen", k.no_tetgen, "Skip the TetGen check");
 
   TetrahedralizeArgs t;

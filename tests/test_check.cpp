@@ -70,6 +70,24 @@ TEST(Check, AgreesWithConvertOnConvertsOwnOutputAndCompareShowsTheBaselines) {
   EXPECT_EQ(chk["total"]["uv_fidelity"]["created_surface"]["faces"].get<int>() > 0,
             conv["total"]["uv_fidelity"]["created_surface"]["faces"].get<int>() > 0);
   EXPECT_LT(chk["total"]["distance_to_source"]["result_to_source"]["max_fraction_of_bbox_diagonal"].get<double>(), 0.01);
+
+  // Denser sampling, the same surface: 4 fixed and 32 area-uniform samples a face on average
+  // against 4 and 4; the face figures hold (the largest error a maximum over more samples).
+  const std::string dense = (dir / "dense.json").string();
+  r = run_cli("check '" + out + "' --source '" + kExample + "' --uv-samples 32 --no-tetgen --report '" + dense + "'");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const nlohmann::json dense_report = read_json(dense);
+  const nlohmann::json& more = dense_report["total"]["uv_fidelity"];
+  EXPECT_EQ(more["random_samples_per_face"].get<double>(), 32);
+  EXPECT_EQ(chk["total"]["uv_fidelity"]["random_samples_per_face"].get<double>(), 4);
+  ASSERT_EQ(more["transferred"]["faces"], again["faces"]);
+  const double fixed = 4 * again["faces"].get<double>();
+  const double ratio = (more["transferred"]["samples"].get<double>() - fixed) / (again["samples"].get<double>() - fixed);
+  EXPECT_NEAR(ratio, 8, 0.3);  // the area-uniform ones
+  EXPECT_NEAR(more["transferred"]["texels"]["p99"].get<double>(), again["texels"]["p99"].get<double>(), 0.1);
+  EXPECT_EQ(conv["options"]["uv_samples"].get<double>(), 4);
+  r = run_cli("check '" + out + "' --source '" + kExample + "' --uv-samples -1");
+  EXPECT_EQ(r.exit_code, 2) << r.err;
 }
 
 TEST(Check, BadInputIsExitTwoNamingTheFile) {

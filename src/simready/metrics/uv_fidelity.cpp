@@ -247,6 +247,7 @@ UVFidelity measure_uv_fidelity(const uv::SourceAtlas& atlas, const uv::UVSurface
   out.texture_width = o.texture_width;
   out.texture_height = o.texture_height;
   out.match_tolerance = o.match_tolerance;
+  out.random_samples_per_face = o.random_samples_per_face;
   out.texture_repeats = o.texture_repeats;
   out.faces.resize(nt);
   for (std::size_t t = 0; t < nt; ++t) {
@@ -302,6 +303,7 @@ UVFidelity merge(const std::vector<UVFidelity>& parts) {
     out.texture_width = std::max(out.texture_width, p.texture_width);
     out.texture_height = std::max(out.texture_height, p.texture_height);
     out.match_tolerance = std::max(out.match_tolerance, p.match_tolerance);
+    out.random_samples_per_face = std::max(out.random_samples_per_face, p.random_samples_per_face);
     out.texture_repeats = p.texture_repeats;
     for (auto [from, into] : {std::pair{&p.transferred, &out.transferred}, std::pair{&p.created, &out.created}}) {
       into->sample_errors.insert(into->sample_errors.end(), from->sample_errors.begin(), from->sample_errors.end());
@@ -327,6 +329,7 @@ UVFidelity merge(const std::vector<UVFidelity>& parts) {
 nlohmann::json to_json(const UVFidelity& f) {
   return {{"texture_size", {f.texture_width, f.texture_height}},
           {"match_tolerance", f.match_tolerance},
+          {"random_samples_per_face", f.random_samples_per_face},
           {"texture_repeats", f.texture_repeats},
           {"transferred", summary_json(f.transferred)},
           {"created_surface", summary_json(f.created)},

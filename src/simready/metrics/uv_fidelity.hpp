@@ -29,7 +29,10 @@ struct UVFidelityOptions {
   /// this many texels^2 is finer than its texture can show a stretch on: its density ratio, a
   /// ratio of two sub-texel areas, is not judged (counted in density_sub_texel instead).
   double density_min_texels2 = 1;
-  double random_samples_per_face = 4;  ///< on average, distributed by area
+  /// Area-uniform samples per face on average, distributed by area, beside the 4 fixed interior
+  /// ones. The largest error is a maximum over samples: it grows with them (a face's error peaks
+  /// over a kink of the source's map between samples), the percentiles hardly move.
+  double random_samples_per_face = 4;
   /// The texture repeats (the default wrap of OBJ/MTL and glTF): UVs a whole number of UV units
   /// apart sample the same texel, so the error is measured modulo whole repeats. A face smeared
   /// across the atlas is still caught: its inside interpolates through the UVs in between.
@@ -97,6 +100,7 @@ struct UVFidelity {
   std::size_t faces_missing_uv = 0;         ///< of those, faces whose source surface has UVs
   std::size_t samples_without_source_uv = 0;  ///< samples over the source's no-UV region
   double texture_width = 0, texture_height = 0, match_tolerance = 0;
+  double random_samples_per_face = 0;  ///< as measured (UVFidelityOptions)
   bool texture_repeats = true;
   std::vector<FaceFidelity> faces;  ///< per face of the surface measured (not kept by merge)
 };

@@ -144,6 +144,7 @@ CheckResult check(const Mesh& result_in, const Mesh* source, const CheckOptions&
         fo.texture_height = texels[1];
         fo.match_tolerance = options.match_tolerance > 0 ? options.match_tolerance : 0.25 * voxel;
         fo.texture_repeats = !options.texture_clamps;
+        fo.random_samples_per_face = options.uv_samples;
         fidelities.push_back(metrics::measure_uv_fidelity(*atlas, surface, fo));
         j["uv"] = {{"fidelity", metrics::to_json(fidelities.back())}};
       }

@@ -18,6 +18,8 @@ struct CheckOptions {
   /// Source faces this much farther than the closest still match a UV sample; 0: a quarter of
   /// the voxel simready's default resolution (256 along the longest side) would have.
   double match_tolerance = 0;
+  /// Area-uniform UV samples per face on average (4 fixed ones besides); convert's default.
+  double uv_samples = 4;
 };
 
 struct CheckResult {

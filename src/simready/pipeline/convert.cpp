@@ -1573,6 +1573,7 @@ void transfer_part_uvs(Part& part, uv::TransferMode mode, const Mesh& tri, const
   fo.texture_height = texels[1];
   fo.match_tolerance = 0.25 * voxel;
   fo.texture_repeats = !options.texture_clamps;
+  fo.random_samples_per_face = options.uv_samples;
   // Contact faces for the figures: within half a voxel of the clearance from an earlier part
   // whose disjoint cut took some of this one.
   std::function<bool(const Vec3&)> cut_against;
@@ -2644,7 +2645,8 @@ ConvertResult convert(const Mesh& source, const ConvertOptions& options) {
                        {"uv_compare", options.compare_uv_modes},
                        {"snap_ratio", options.snap_ratio},
                        {"uv_jump_texels", options.uv_jump_texels},
-                       {"uv_tolerance", options.uv_tolerance}};
+                       {"uv_tolerance", options.uv_tolerance},
+                       {"uv_samples", options.uv_samples}};
   report["parts"] = nlohmann::json::array();
   for (Part* p : kept) {
     nlohmann::json j = p->report;

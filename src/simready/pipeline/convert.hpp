@@ -58,6 +58,9 @@ struct ConvertOptions {
   /// cut: where the UVs inside a triangle stray from the source's by more than this (texels),
   /// the surface is remeshed finer (0: never).
   double uv_tolerance = 1.0;
+  /// Area-uniform samples per face on average in the UV figures (4 fixed ones besides), those the
+  /// cut's steps judge by and those reported (see UVFidelityOptions::random_samples_per_face).
+  double uv_samples = 4;
   double snap_ratio = 0.2;           ///< cut: snap instead of split closer than this fraction of an edge
   /// cut: a jump of the closest-point map inside one chart larger than this (texels) is cut like
   /// a seam (0: never).
