@@ -2196,6 +2196,16 @@ TEST_P(UVCutModel, CutKeepsTheSeamsAndTheSurfaceSimulationReady) {
   // The second cut's needles and caps are flipped, collapsed or moved away.
   for (const auto& p : cut["parts"])
     EXPECT_GT(p["quality"]["min_angle_degrees"].get<double>(), GetParam().min_angle_degrees) << p["name"];
+  // The last re-cut of the faces over 2 texels says why when it had none to re-cut.
+  // (Parts the cut fell back on island labelling for have no last steps.)
+  for (const auto& p : cut["parts"]) {
+    const nlohmann::json* last = &p["uv"];
+    for (const char* key : {"cut", "last", "over_largest_error", "recut"})
+      last = last && last->is_object() && last->contains(key) ? &(*last)[key] : nullptr;
+    if (!last) continue;
+    const double before = (*last)["max_texels"]["before"].get<double>();
+    EXPECT_EQ(last->contains("skipped"), !(before > 2.0)) << last->dump();
+  }
   // A part whose source has bend cuts was cut both with and without them: the one kept has no
   // more broken faces, and its figures are the part's (blub: its creases, cut, leave 0.6%).
   for (const auto& p : cut["parts"]) {

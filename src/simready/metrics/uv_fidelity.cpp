@@ -250,6 +250,10 @@ UVFidelity measure_uv_fidelity(const uv::SourceAtlas& atlas, const uv::UVSurface
   out.random_samples_per_face = o.random_samples_per_face;
   out.texture_repeats = o.texture_repeats;
   out.faces.resize(nt);
+  const auto centroid = [&](std::size_t t) {
+    const Triangle& f = s.triangles[t];
+    return Vec3((s.points[f[0]] + s.points[f[1]] + s.points[f[2]]) / 3.0);
+  };
   for (std::size_t t = 0; t < nt; ++t) {
     const FaceResult& r = results[t];
     if (!r.errors.empty()) out.faces[t].max_error = r.max_error;
@@ -258,8 +262,7 @@ UVFidelity measure_uv_fidelity(const uv::SourceAtlas& atlas, const uv::UVSurface
     out.faces[t].judged_against = r.judged_against;
     if (!s.has_uv(t)) {
       ++out.faces_without_uv;
-      const uv::Host hc = atlas.locate((s.points[s.triangles[t][0]] + s.points[s.triangles[t][1]] + s.points[s.triangles[t][2]]) / 3.0);
-      if (atlas.has_uv(hc.triangle)) ++out.faces_missing_uv;
+      if (atlas.has_uv(atlas.locate(centroid(t)).triangle)) ++out.faces_missing_uv;
       continue;
     }
     out.samples_without_source_uv += r.samples_without_source_uv;
@@ -269,8 +272,7 @@ UVFidelity measure_uv_fidelity(const uv::SourceAtlas& atlas, const uv::UVSurface
     into.face_max_errors.push_back(r.max_error);
     if (r.max_error > o.broken_texels) {
       ++into.broken_faces;
-      const Triangle& f = s.triangles[t];
-      into.worst.push_back({static_cast<Index>(t), (s.points[f[0]] + s.points[f[1]] + s.points[f[2]]) / 3.0, r.max_error});
+      into.worst.push_back({static_cast<Index>(t), centroid(t), r.max_error});
     }
     if (r.density >= 0) {
       into.density_faces += r.density != 2;
@@ -278,10 +280,8 @@ UVFidelity measure_uv_fidelity(const uv::SourceAtlas& atlas, const uv::UVSurface
       into.density_outside += r.density == 1;
       if (r.density == 1) {
         into.density_below += r.density_ratio < 1;
-        const Triangle& f = s.triangles[t];
         const double texels2 = 0.5 * std::abs(signed_area2(s.uvs[t][0], s.uvs[t][1], s.uvs[t][2])) * o.texture_width * o.texture_height;
-        into.worst_density.push_back({static_cast<Index>(t), (s.points[f[0]] + s.points[f[1]] + s.points[f[2]]) / 3.0,
-                                      static_cast<float>(r.density_ratio), static_cast<float>(texels2)});
+        into.worst_density.push_back({static_cast<Index>(t), centroid(t), static_cast<float>(r.density_ratio), static_cast<float>(texels2)});
       }
       into.flipped_faces += r.flipped;
       into.flipped_sub_texel_faces += r.flipped_sub_texel;

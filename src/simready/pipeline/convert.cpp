@@ -1179,7 +1179,14 @@ std::optional<metrics::UVFidelity> recut_broken_faces(Part& part, const uv::Sour
   // The faces re-cut: the broken ones, or with over_texels those over it (none broken then).
   const bool broken_only = !(over_texels > 0);
   if (broken_only) over_texels = fo.broken_texels;
-  if (!(measured.transferred.max > over_texels) || measured.faces.size() != s.triangles.size()) return std::nullopt;
+  if (!(measured.transferred.max > over_texels) || measured.faces.size() != s.triangles.size()) {
+    report["recut"] = {{"kept", false},
+                       {"skipped", measured.faces.size() != s.triangles.size() ? "figures not of this surface"
+                                   : broken_only                                  ? "no face broken"
+                                                                                  : fmt::format("no face over {:g} texels", over_texels)},
+                       {"max_texels", {{"before", measured.transferred.max}, {"after", measured.transferred.max}}}};
+    return std::nullopt;
+  }
   const auto t0 = Clock::now();
   uv::RecutOptions ro;
   // A face over a crease the level set rounded lies up to about a voxel off the source faces
