@@ -29,7 +29,7 @@ struct UVFidelityOptions {
   /// this many texels^2 is finer than its texture can show a stretch on: its density ratio, a
   /// ratio of two sub-texel areas, is not judged (counted in density_sub_texel instead).
   double density_min_texels2 = 1;
-  /// Area-uniform samples per face on average, distributed by area, beside the 4 fixed interior
+  /// Area-uniform samples per face on average, distributed by area, besides the 4 fixed interior
   /// ones. The largest error is a maximum over samples: it grows with them (a face's error peaks
   /// over a kink of the source's map between samples), the percentiles hardly move.
   double random_samples_per_face = 4;
