@@ -7,16 +7,9 @@
 # reported as missing otherwise.
 set -euo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"
-root="$(cd "$here/.." && pwd)"
-data="${SIMREADY_DATA_DIR:-$root/../shared/data}"
-out="${UV_OUT:-$root/build/uv_compare}"
-bin="$root/build/simready"
 modes="${MODES:-nearest island cut}"
-# shellcheck source=uv_models.sh
-source "$here/uv_models.sh"
-models="${MODELS:-$uv_models}"
-mkdir -p "$out"
-[ -x "$bin" ] || { echo "build first (make build)" >&2; exit 2; }
+# shellcheck source=uv_common.sh
+source "$here/uv_common.sh"
 for model in $models; do
   name="$(basename "${model%.*}")"
   for mode in $modes; do
