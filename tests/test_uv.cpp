@@ -932,7 +932,8 @@ TEST(SourceAtlas, TheWallStageOneWrapsRoundARimOfTheSourceIsCreated) {
   // x = 1 (turned by 170 degrees there) or bent up like a box's side (by 90: a crease, no rim).
   // Stage 1 gives the sheet a thickness and wraps its rims in rounded walls, whose faces turn
   // from the sheet by 60 to 90 degrees: surface the source does not have. Faces turned as much
-  // away from any rim are the source's (stage 1 rounding a crease); so are faces turned less.
+  // away from any rim are the source's (stage 1 rounding a crease); so are faces turned less,
+  // unless they lie past the rim (over a hole stage 1 capped).
   const double pi = 3.14159265358979323846;
   auto sheet = [&](double flap_degrees) {
     Mesh m;
@@ -996,6 +997,17 @@ TEST(SourceAtlas, TheWallStageOneWrapsRoundARimOfTheSourceIsCreated) {
     // The transfers do not judge turns, only distance.
     uv::flag_created(open, s, created_distance, false);
     for (char c : s.created) EXPECT_EQ(c, 0);
+    // Past the rim along the sheet's plane, facing the way the sheet does (the cap stage 1 put
+    // over a hole, the part of it within created_distance of the hole's rim), whatever the turn.
+    uv::UVSurface cap = faces({{Vec3(1.04, 0.5, 0.01), turned(0)}, {Vec3(1.02, 0.5, 0.01), turned(30)},
+                               {Vec3(1.01, 0.5, 0.02), turned(0)}, {Vec3(0.99, 0.5, 0.001), turned(0)}});
+    uv::flag_created(open, cap, created_distance);
+    EXPECT_EQ(cap.created[0], uv::kCreatedRim);
+    EXPECT_EQ(cap.created[1], uv::kCreatedRim);
+    EXPECT_EQ(cap.created[2], 0) << "farther off the sheet's plane than past its rim: over the sheet's edge";
+    EXPECT_EQ(cap.created[3], 0) << "over the sheet";
+    uv::flag_created(open, cap, created_distance, false);
+    for (char c : cap.created) EXPECT_EQ(c, 0) << "the transfers judge distance only";
   }
   {
     const uv::SourceAtlas folded = sheet(170);
@@ -1891,6 +1903,13 @@ TEST(OntoSource, SeamlessPointsAboveARidgeMoveOntoItAndTheirFacesMatchTheSourceM
   EXPECT_EQ(uv::move_onto_source(atlas, s, fo, oo), 0u);
 }
 
+/// Re-cuts face 0 of \p s, over a flat source (tolerance 1e-3).
+uv::RecutResult recut_first_face(const uv::SourceAtlas& atlas, uv::UVSurface& s) {
+  uv::RecutOptions ro;
+  ro.tolerance = 1e-3;
+  return uv::recut_faces(atlas, s, {0}, ro);
+}
+
 TEST(Recut, AFaceOverFourChartsIsTiledByTheSourceTrianglesUnderItAndItsNeighboursKeepTheirMaps) {
   // The fan of four charts (right, top, left, bottom of the origin). A target face with a corner
   // in each of the right, top and left charts covers the junction and a wedge of the bottom
@@ -1908,9 +1927,7 @@ TEST(Recut, AFaceOverFourChartsIsTiledByTheSourceTrianglesUnderItAndItsNeighbour
   add_face_in_chart(s, atlas, {0, 2, 5}, left);
   const uv::UVSurface before = s;
   EXPECT_GT(flat_face_error(atlas, s, 0), 100.0);
-  uv::RecutOptions ro;
-  ro.tolerance = 1e-3;
-  const uv::RecutResult r = uv::recut_faces(atlas, s, {0}, ro);
+  const uv::RecutResult r = recut_first_face(atlas, s);
   EXPECT_EQ(r.faces, 1u);
   EXPECT_EQ(r.neighbours, 3u);
   EXPECT_EQ(r.refused, 0u);
@@ -1955,6 +1972,52 @@ TEST(Recut, AFaceOverFourChartsIsTiledByTheSourceTrianglesUnderItAndItsNeighbour
   std::size_t from_junction = 0;
   for (const auto& [a, b] : s.seam_edges) from_junction += a == junction || b == junction;
   EXPECT_EQ(from_junction, 4u);
+}
+
+TEST(Recut, PiecesThatMeetAtAPointOnlyOneOfThemHasTileTheFace) {
+  // A source with a T-vertex, as artists' meshes have: a left square [-1, 0] x [-1, 1] in one
+  // chart, whose edge x = 0 runs whole, and a right one in another, whose three triangles meet at
+  // (0, 0) on that edge. A face across x = 0 is cut into pieces that meet along it, the right
+  // ones at (0, 0), a point the left piece's edge passes through without a corner there.
+  Mesh m;
+  m.part_names = {"t_vertex"};
+  m.points = {{-1, -1, 0}, {0, -1, 0}, {0, 1, 0}, {-1, 1, 0}, {1, -1, 0}, {1, 1, 0}, {0, 0, 0}};
+  const Index faces[5][3] = {{0, 1, 2}, {0, 2, 3}, {1, 4, 6}, {6, 4, 5}, {6, 5, 2}};
+  for (int f = 0; f < 5; ++f) {
+    const Vec2 offset(f < 2 ? 0.25 : 0.75, 0.25);
+    Index u[3];
+    for (int i = 0; i < 3; ++i) {
+      u[i] = static_cast<Index>(m.uvs.size());
+      m.uvs.push_back(offset + 0.2 * m.points[faces[f][i]].head<2>());
+    }
+    m.add_face(faces[f], u, 3, 0, kNone);
+  }
+  const uv::SourceAtlas atlas(triangulate(m), {});
+  ASSERT_EQ(atlas.num_charts(), 2u);
+  for (Index t = 0; t < atlas.size(); ++t) ASSERT_GT(atlas.normal(t).z(), 0.99) << "source triangle " << t;
+  uv::UVSurface s;
+  s.points = {{-0.5, -0.6, 0}, {0.6, -0.6, 0}, {0, 0.7, 0}, {0, -0.9, 0}, {0.7, 0.6, 0}, {-0.7, 0.6, 0}};
+  const Index left = atlas.chart(atlas.locate(Vec3(-0.5, 0, 0), Vec3::UnitZ()).triangle);
+  const Index right = atlas.chart(atlas.locate(Vec3(0.5, 0, 0), Vec3::UnitZ()).triangle);
+  add_face_in_chart(s, atlas, {0, 1, 2}, left);
+  add_face_in_chart(s, atlas, {1, 0, 3}, left);  // the faces across its edges, split there
+  add_face_in_chart(s, atlas, {2, 1, 4}, right);
+  add_face_in_chart(s, atlas, {0, 2, 5}, left);
+  EXPECT_GT(flat_face_error(atlas, s, 0), 50.0);
+  const uv::RecutResult r = recut_first_face(atlas, s);
+  EXPECT_EQ(r.refused, 0u);
+  ASSERT_EQ(r.faces, 1u);
+  // Every piece exact, on its own source triangle's map; (0, 0) is a corner of pieces on both sides.
+  std::set<Index> charts, at_t_vertex;
+  for (std::size_t t = 0; t < s.triangles.size(); ++t) {
+    if (r.origin[t] == kNone || r.split_across[t]) continue;
+    EXPECT_LT(flat_face_error(atlas, s, t), 0.01) << "face " << t;
+    charts.insert(s.chart[t]);
+    for (const Index v : s.triangles[t])
+      if (s.points[v].norm() < 1e-12) at_t_vertex.insert(s.chart[t]);
+  }
+  EXPECT_EQ(charts, (std::set<Index>{left, right}));
+  EXPECT_EQ(at_t_vertex, charts);
 }
 
 TEST(Recut, AFaceWhollyOverAnotherChartTakesItsMapAndOneOverAHoleIsLeftAsItWas) {
@@ -2104,23 +2167,32 @@ TEST(UVTransfer, BisectionStopsWhereSmallerTrianglesDoNotHelp) {
   // Before it, the refinement keeps its rounds, judged by the broken faces' area and share,
   // not their number (276 -> 308 broken faces in round 1 dropped it by number): measured 0.81%
   // broken in the end, 1.24% when it was dropped. The map's kinks and folds (its midline's
-  // mirrored texture) are cut before (29 edges of the source): 0.77% -> 0.37% broken. Its
-  // creases where the map bends are cut too (0.37% -> 0.29%; the refinement then keeps one
-  // round of two, the second adding broken faces).
+  // mirrored texture) are cut before (29 edges of the source): 0.77% -> 0.37% broken.
   const auto& refined = part["uv"]["cut"]["refined_uv"];
   EXPECT_GE(refined["rounds_kept"].get<int>(), 1) << refined.dump();
-  EXPECT_TRUE(part["uv"]["bend_cuts"]["kept"].get<bool>()) << part["uv"]["bend_cuts"].dump();
   EXPECT_GT(part["uv"]["source_kink_edges"].get<std::size_t>(), 10u);
-  // Last, broken and flipped faces that one source face's map serves better take it (93 -> 73
-  // broken measured: 0.29% -> 0.23%, max 17.1 -> 12.5 texels; 74 -> 23 flipped at the step, 47
-  // -> 20 in the end; outside the density band 1613 -> 733 at the step, 93.99% -> 97.24% in the
-  // figures; 97.48% since the walls round the rims of its sheets count as created).
+  // Its creases where the map bends are cut in one of two conversions (10 edges), and the one
+  // with fewer broken faces kept: with them 0.229% against 0.239% without while the strips of
+  // its hole caps within two voxels of the holes' rims counted as transferred surface; 0.076%
+  // against 0.045% since they count as created (the figures judge the refinement's rounds too,
+  // which now keeps two).
+  const auto& bends = part["uv"]["bend_cuts"];
+  ASSERT_GT(bends.value("edges", 0), 0) << bends.dump();
+  const bool with_fewer = bends["with"]["broken_faces_percent"].get<double>() < bends["without"]["broken_faces_percent"].get<double>();
+  EXPECT_EQ(bends["kept"].get<bool>(), with_fewer) << bends.dump();
+  // Last, broken and flipped faces that one source face's map serves better take it (67 -> 18
+  // broken measured: 0.17% -> 0.045%, max 8.5 -> 7.7 texels; 64 -> 11 flipped; outside the
+  // density band 1735 -> 584, 98.25% in the figures). Before the hole caps' strips counted as
+  // created: 93 -> 73 broken, 0.23% in the end, max 12.5, 19 flipped, density 97.48%.
   const auto& one = part["uv"]["cut"]["one_source_face"];
   EXPECT_TRUE(one["kept"].get<bool>()) << one.dump();
   EXPECT_LT(one["broken_faces"]["after"].get<double>(), 0.9 * one["broken_faces"]["before"].get<double>()) << one.dump();
   EXPECT_LT(one["flipped_faces"]["after"].get<double>(), 0.5 * one["flipped_faces"]["before"].get<double>()) << one.dump();
-  EXPECT_LT(transferred(cut)["broken_faces_percent"].get<double>(), 0.3);
-  EXPECT_GT(transferred(cut)["density_ratio"]["inside_percent"].get<double>(), 97.3);
+  EXPECT_LT(transferred(cut)["broken_faces_percent"].get<double>(), 0.1);
+  EXPECT_GT(transferred(cut)["density_ratio"]["inside_percent"].get<double>(), 98.0);
+  // The faces past the rims of its 46 open boundary edges (the caps stage 1 put over its holes)
+  // count as created: 652 rim faces, 163 by the walls' rule alone.
+  EXPECT_GT(part["uv"]["rim_faces"].get<std::size_t>(), 400u);
   EXPECT_TRUE(cut["total"]["simulation_ready"].get<bool>());
 }
 
@@ -2263,8 +2335,13 @@ INSTANTIATE_TEST_SUITE_P(Data, UVCutModel,
                                            // 95.74% -> 96.56% by one source face's map,
                                            // 97.78% (3 flipped) since the walls round the
                                            // rims of its fins count as created (uv.rim_faces
-                                           // 457, past the 75-degree rule's).
-                                           CutBounds{"classic_uv/blub_control_mesh.obj", 0.001, 97.5, 1.5, 2.0, 4.0, 0.02},
+                                           // 457, past the 75-degree rule's). With each face's
+                                           // samples its own, one face over the mouth (a corner
+                                           // 60 texels off across the fold of two sheets) came
+                                           // out broken, 21.9 texels, until the re-cut's pieces
+                                           // met at T-junctions too: none broken, max 3.97,
+                                           // 97.65%, 5 flipped (0.0196%), angle 1.47 (a piece).
+                                           CutBounds{"classic_uv/blub_control_mesh.obj", 0.001, 97.5, 1.4, 2.0, 4.0, 0.02},
                                            // The milk truck (glTF, three parts): 4 broken
                                            // faces, max 40.1 texels (chords over its plates
                                            // thinner than a voxel, wrapped by one chart) before
@@ -2537,18 +2614,24 @@ TEST(UVTransfer, ToothFaceKnownBrokenWithCornersJustOffItsChartIsCutAlongTheSeam
 
 TEST(UVTransfer, ToothFacesOverThreeChartsAreRecutByTheSourceTrianglesUnderThem) {
   // A fourth tooth, at the voxel the whole model gives it (the model's longest side / 4 / 256),
-  // where the steps before leave two faces over three charts or more (the cut's bisection and the
-  // off-chart split each see two at a time): re-cut by the source triangles under them, none is
-  // left broken. Measured: no broken face of 22,666, max 0.10 texel (1 broken face, 138 texels,
-  // before the re-cut).
+  // where the steps before left two faces over three charts or more (the cut's bisection and the
+  // off-chart split each see two at a time): re-cut by the source triangles under them, none was
+  // left broken (1 broken face, 138 texels, before the re-cut; no broken face of 22,666 after,
+  // max 0.10). Since each face's samples are its own, the steps before leave none broken at the
+  // figures' samples (the re-cut skipped, max 0.08 of 23,476 faces).
   SIMREADY_REQUIRE_MODEL(path, "anatomical_uv/sofa_teeth.obj");
   const nlohmann::json r = convert_tooth(path, "Group36", 648, false, 0.0035216730859375);
   const auto& t = transferred(r);
   EXPECT_EQ(t["broken_faces"].get<std::size_t>(), 0u);
   EXPECT_LT(t["texels"]["max"].get<double>(), 2.0);
-  const auto& recut = r["parts"][0]["uv"]["cut"]["recut"];
-  EXPECT_GT(recut["recut_faces"].get<std::size_t>(), 0u);
-  EXPECT_LT(recut["broken_faces"]["after"].get<std::size_t>(), recut["broken_faces"]["before"].get<std::size_t>());
+  const auto& cut = r["parts"][0]["uv"]["cut"];
+  const auto& recut = cut["recut"];
+  if (recut.contains("skipped")) {
+    EXPECT_EQ(recut["skipped"].get<std::string>(), "no face broken") << recut.dump();
+  } else {
+    EXPECT_GT(recut.value("recut_faces", std::size_t{0}), 0u) << recut.dump();
+    EXPECT_LT(recut["broken_faces"]["after"].get<std::size_t>(), recut["broken_faces"]["before"].get<std::size_t>());
+  }
 }
 
 TEST(UVTransfer, ContactFacesTheDisjointCutMadeAreCreatedSurfaceEvenNearTheSource) {

@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <random>
 
@@ -125,6 +126,20 @@ nlohmann::json summary_json(const UVErrorSummary& s) {
            }()}};
 }
 
+/// A seed from the face's corners (their bits, in order) and \p seed: the same face gets the
+/// same samples in any surface.
+std::uint64_t face_seed(std::uint64_t seed, const Vec3& a, const Vec3& b, const Vec3& c) {
+  std::uint64_t h = seed * 0x9E3779B97F4A7C15ull;
+  for (const Vec3* p : {&a, &b, &c})
+    for (int i = 0; i < 3; ++i) {
+      std::uint64_t bits;
+      const double x = (*p)[i] == 0 ? 0.0 : (*p)[i];  // -0 as 0
+      std::memcpy(&bits, &x, sizeof bits);
+      h ^= bits + 0x9E3779B97F4A7C15ull + (h << 6) + (h >> 2);
+    }
+  return h;
+}
+
 }  // namespace
 
 double sample_error(const uv::SourceAtlas& atlas, const Vec3& p, const Vec3& n, const Vec2& uv, const UVFidelityOptions& o) {
@@ -135,7 +150,11 @@ double sample_error(const uv::SourceAtlas& atlas, const Vec3& p, const Vec3& n, 
 
 UVFidelity measure_uv_fidelity(const uv::SourceAtlas& atlas, const uv::UVSurface& s, const UVFidelityOptions& o) {
   const std::size_t nt = s.triangles.size();
-  // Random samples per face: area-proportional with the fraction carried on, so the total is exact.
+  // Random samples per face in proportion to its area, the fraction rounded at random. Each
+  // face's samples depend on the face alone (its corners seed them), not on its index or the
+  // faces before it: a change elsewhere leaves its figures as they were, so the steps that keep
+  // or give back a change compare the faces it changed, not a reshuffle of every later face's
+  // samples (which made an unchanged face of blub read 0 or 7.8 texels as they fell).
   std::vector<double> area(nt);
   double total = 0;
   for (std::size_t t = 0; t < nt; ++t) {
@@ -143,13 +162,7 @@ UVFidelity measure_uv_fidelity(const uv::SourceAtlas& atlas, const uv::UVSurface
     area[t] = 0.5 * (s.points[f[1]] - s.points[f[0]]).cross(s.points[f[2]] - s.points[f[0]]).norm();
     total += area[t];
   }
-  std::vector<int> random_count(nt, 0);
-  double carry = 0;
-  for (std::size_t t = 0; t < nt; ++t) {
-    const double want = total > 0 ? o.random_samples_per_face * nt * area[t] / total + carry : 0.0;
-    random_count[t] = static_cast<int>(std::floor(want));
-    carry = want - random_count[t];
-  }
+  const double samples_per_area = total > 0 ? o.random_samples_per_face * nt / total : 0.0;
   std::vector<FaceResult> results(nt);
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, nt, 64), [&](const tbb::blocked_range<std::size_t>& range) {
     std::vector<Index> near;
@@ -162,9 +175,12 @@ UVFidelity measure_uv_fidelity(const uv::SourceAtlas& atlas, const uv::UVSurface
       const auto& u = s.uvs[t];
       std::vector<Vec3> bary = {{1 / 3.0, 1 / 3.0, 1 / 3.0}, {2 / 3.0, 1 / 6.0, 1 / 6.0}, {1 / 6.0, 2 / 3.0, 1 / 6.0},
                                 {1 / 6.0, 1 / 6.0, 2 / 3.0}};
-      std::mt19937_64 rng(o.seed * 0x9E3779B97F4A7C15ull + t);
+      std::mt19937_64 rng(face_seed(o.seed, a, b, c));
       std::uniform_real_distribution<double> uniform(0.0, 1.0);
-      for (int i = 0; i < random_count[t]; ++i) {
+      const double want = samples_per_area * area[t];
+      int random_count = static_cast<int>(std::floor(want));
+      random_count += uniform(rng) < want - random_count;
+      for (int i = 0; i < random_count; ++i) {
         double x = uniform(rng), y = uniform(rng);
         if (x + y > 1) {
           x = 1 - x;

@@ -2,10 +2,12 @@
 // same surface point, how much the UV density changes, and whether UV triangles flip.
 //
 // Samples: four fixed interior points per output face (the centroid and the points halfway from
-// it to the corners) plus area-uniform random points (fixed seed), on average the same number
-// again. At each sample the output UV (linear in the output face) is compared with the UV of the
-// source at the closest point; every source face within a small tolerance of the closest
-// distance is tried and the best match counts, so a sample on a seam matches either side.
+// it to the corners) plus area-uniform random points, on average the same number again, each
+// face's drawn from a seed its corners give (so a face has the same samples in any surface it is
+// part of, whatever changed elsewhere). At each sample the output UV (linear in the output face)
+// is compared with the UV of the source at the closest point; every source face within a small
+// tolerance of the closest distance is tried and the best match counts, so a sample on a seam
+// matches either side.
 #pragma once
 
 #include "simready/uv/transfer.hpp"
@@ -29,9 +31,10 @@ struct UVFidelityOptions {
   /// this many texels^2 is finer than its texture can show a stretch on: its density ratio, a
   /// ratio of two sub-texel areas, is not judged (counted in density_sub_texel instead).
   double density_min_texels2 = 1;
-  /// Area-uniform samples per face on average, distributed by area, besides the 4 fixed interior
-  /// ones. The largest error is a maximum over samples: it grows with them (a face's error peaks
-  /// over a kink of the source's map between samples), the percentiles hardly move.
+  /// Area-uniform samples per face on average, distributed by area (a face's share rounded up or
+  /// down at random, by its own seed), besides the 4 fixed interior ones. The largest error is a
+  /// maximum over samples: it grows with them (a face's error peaks over a kink of the source's
+  /// map between samples), the percentiles hardly move.
   double random_samples_per_face = 4;
   /// The texture repeats (the default wrap of OBJ/MTL and glTF): UVs a whole number of UV units
   /// apart sample the same texel, so the error is measured modulo whole repeats. A face smeared

@@ -105,7 +105,10 @@ struct FaceCut {
 };
 
 /// Tiles the face (c2: its corners in its plane, counter-clockwise) by \p pieces (per source
-/// triangle, its clipped polygon). \return false when they do not tile it cleanly.
+/// triangle, its clipped polygon), a piece's edge taking the points of the others that lie on it
+/// (a T-junction: at a T-vertex of the source, or where one piece is cut along a line the piece
+/// beside it is not, as over blub's mouth, a triangle's part cut in two by its neighbour's prism).
+/// \return false when they do not tile it cleanly.
 bool triangulate_pieces(const std::array<Vec2, 3>& c2, const std::vector<std::pair<Index, ClipPolygon>>& pieces,
                         double weld, FaceCut& cut) {
   cut.points.clear();
@@ -141,6 +144,8 @@ bool triangulate_pieces(const std::array<Vec2, 3>& c2, const std::vector<std::pa
   const double min_area = 1e-9 * face_area;
   cut.triangles.clear();
   cut.host.clear();
+  std::vector<std::pair<Index, std::vector<int>>> rings;
+  std::vector<char> used;
   for (const auto& [q, poly] : pieces) {
     std::vector<int> ring;
     for (const ClipVertex& v : poly.v) {
@@ -152,6 +157,39 @@ bool triangulate_pieces(const std::array<Vec2, 3>& c2, const std::vector<std::pa
     std::vector<Vec2> at;
     for (int i : ring) at.push_back(cut.points[i].p);
     if (polygon_area(at) < min_area) continue;  // welded flat
+    used.resize(cut.points.size(), 0);
+    for (int i : ring) used[i] = 1;
+    rings.emplace_back(q, std::move(ring));
+  }
+  used.resize(cut.points.size(), 0);
+  for (auto& [q, ring] : rings) {
+    // Where pieces meet along a line but are cut at different points on it (one ends where the
+    // other runs on: a T-junction), the points of the others on this ring's edges join it, so
+    // that neighbouring pieces share every point of their common edge.
+    std::vector<int> joined;
+    const std::size_t m = ring.size();
+    for (std::size_t e = 0; e < m; ++e) {
+      const int i = ring[e], j = ring[(e + 1) % m];
+      joined.push_back(i);
+      const Vec2 a = cut.points[i].p, d = cut.points[j].p - a;
+      const double len2 = d.squaredNorm();
+      if (!(len2 > 0)) continue;
+      std::vector<std::pair<double, int>> on;
+      for (std::size_t x = 0; x < cut.points.size(); ++x) {
+        if (!used[x] || static_cast<int>(x) == i || static_cast<int>(x) == j) continue;
+        const Vec2 r = cut.points[x].p - a;
+        const double t = r.dot(d) / len2;
+        // on the edge up to rounding (both cut by one line), not merely near it
+        if (t > 0 && t < 1 && std::abs(cross2(d, r)) < 1e-9 * len2) on.emplace_back(t, static_cast<int>(x));
+      }
+      std::sort(on.begin(), on.end());
+      for (const auto& [t, x] : on) joined.push_back(x);
+    }
+    ring = std::move(joined);
+  }
+  for (const auto& [q, ring] : rings) {
+    std::vector<Vec2> at;
+    for (int i : ring) at.push_back(cut.points[i].p);
     // A fan from the corner that gives its triangles the largest smallest angle.
     const std::size_t m = ring.size();
     int apex = -1;
@@ -164,9 +202,22 @@ bool triangulate_pieces(const std::array<Vec2, 3>& c2, const std::vector<std::pa
       }
       if (worst > best) best = worst, apex = static_cast<int>(a);
     }
-    if (best <= 0) return false;
-    for (std::size_t i = 1; i + 1 < m; ++i) {
-      cut.triangles.push_back({ring[apex], ring[(apex + i) % m], ring[(apex + i + 1) % m]});
+    if (best > 0) {
+      for (std::size_t i = 1; i + 1 < m; ++i) {
+        cut.triangles.push_back({ring[apex], ring[(apex + i) % m], ring[(apex + i + 1) % m]});
+        cut.host.push_back(q);
+      }
+      continue;
+    }
+    // Points joined on several of its edges leave no corner to fan from: a fan from its centroid.
+    Vec2 g(0, 0);
+    for (const Vec2& x : at) g += x;
+    g /= static_cast<double>(m);
+    const int c = static_cast<int>(cut.points.size());
+    cut.points.push_back({g, -1, -1, 0});
+    for (std::size_t i = 0; i < m; ++i) {
+      if (!(cross2(at[i] - g, at[(i + 1) % m] - g) > 2 * min_area)) return false;
+      cut.triangles.push_back({c, ring[i], ring[(i + 1) % m]});
       cut.host.push_back(q);
     }
   }

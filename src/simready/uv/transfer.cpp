@@ -404,6 +404,17 @@ bool turned_away(const SourceAtlas& atlas, const Vec3& normal, const Host& host,
   return facing < turned && facing > back;
 }
 
+/// Whether \p c, whose closest host is \p h, lies past a rim of the source (over a hole stage 1
+/// capped, or on the wall it gave the edge of a sheet) rather than over its surface: its closest
+/// point is on the rim, and it lies farther past it along the host's plane than off that plane.
+bool beyond_rim(const SourceAtlas& atlas, const Vec3& c, const Host& h, double reach) {
+  const Vec3& n = atlas.normal(h.triangle);
+  const Vec3 d = c - h.point;
+  const double off = std::abs(d.dot(n)), along = (d - d.dot(n) * n).norm();
+  if (!(along > off)) return false;
+  return atlas.distance_to_rim(c, reach) <= h.distance * (1 + 1e-6);
+}
+
 }  // namespace
 
 void flag_created(const SourceAtlas& atlas, UVSurface& s, double created_distance, bool turned,
@@ -426,6 +437,10 @@ void flag_created(const SourceAtlas& atlas, UVSurface& s, double created_distanc
     s.created[t] = 0;
     if (cut_against && cut_against(c)) {
       s.created[t] = kCreatedContact;
+      return;
+    }
+    if (turned && beyond_rim(atlas, c, h, rim_reach)) {
+      s.created[t] = kCreatedRim;
       return;
     }
     if (!turned || !turned_away(atlas, own, h, kRimFacingDegrees)) return;

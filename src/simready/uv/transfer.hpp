@@ -190,7 +190,10 @@ constexpr double kCreatedFacingDegrees = 75, kSheetBackDegrees = 135;
 constexpr double kRimFacingDegrees = 60, kRimReach = 2;
 
 /// s.created[t] for every triangle, for the figures of a final surface: kCreatedFar beyond
-/// created_distance, kCreatedRim over a rim of the source (see kRimFacingDegrees),
+/// created_distance, kCreatedRim over a rim of the source (see kRimFacingDegrees) and also,
+/// whichever way it faces, past one (its centroid's closest source point on a rim, and the
+/// centroid farther past it along the closest source triangle's plane than off it: the strip of
+/// a hole's cap within created_distance of the hole's rim: sofa_frog_body's rim faces 163 -> 652),
 /// kCreatedTurned where on_created_surface holds at its centroid both with its
 /// own normal and with the mean of its corners' vertex normals (the surface around it, so that
 /// the steps of a staircase isosurface over a thin sheet are judged by the way the surface
