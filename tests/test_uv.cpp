@@ -2173,17 +2173,18 @@ TEST(UVTransfer, BisectionStopsWhereSmallerTrianglesDoNotHelp) {
   EXPECT_GT(part["uv"]["source_kink_edges"].get<std::size_t>(), 10u);
   // Its creases where the map bends are cut in one of two conversions (10 edges), and the one
   // with fewer broken faces kept: with them 0.229% against 0.239% without while the strips of
-  // its hole caps within two voxels of the holes' rims counted as transferred surface; 0.076%
-  // against 0.045% since they count as created (the figures judge the refinement's rounds too,
-  // which now keeps two).
+  // its hole caps within two voxels of the holes' rims counted as transferred surface; 0.036%
+  // against 0.012% since they count as created and each face's samples are its own (the
+  // figures judge the refinement's rounds too, which now keeps two).
   const auto& bends = part["uv"]["bend_cuts"];
   ASSERT_GT(bends.value("edges", 0), 0) << bends.dump();
   const bool with_fewer = bends["with"]["broken_faces_percent"].get<double>() < bends["without"]["broken_faces_percent"].get<double>();
   EXPECT_EQ(bends["kept"].get<bool>(), with_fewer) << bends.dump();
-  // Last, broken and flipped faces that one source face's map serves better take it (67 -> 18
-  // broken measured: 0.17% -> 0.045%, max 8.5 -> 7.7 texels; 64 -> 11 flipped; outside the
-  // density band 1735 -> 584, 98.25% in the figures). Before the hole caps' strips counted as
-  // created: 93 -> 73 broken, 0.23% in the end, max 12.5, 19 flipped, density 97.48%.
+  // Last, broken and flipped faces that one source face's map serves better take it (7 -> 5
+  // broken measured, 0.012%, max 9.9 -> 5.9 texels; 59 -> 16 flipped at the step, 13 in the
+  // end; outside the density band 1552 -> 557, 98.34% in the figures). Before the hole caps'
+  // strips counted as created: 93 -> 73 broken, 0.23% in the end, max 12.5, 19 flipped,
+  // density 97.48%.
   const auto& one = part["uv"]["cut"]["one_source_face"];
   EXPECT_TRUE(one["kept"].get<bool>()) << one.dump();
   EXPECT_LT(one["broken_faces"]["after"].get<double>(), 0.9 * one["broken_faces"]["before"].get<double>()) << one.dump();
@@ -2191,7 +2192,7 @@ TEST(UVTransfer, BisectionStopsWhereSmallerTrianglesDoNotHelp) {
   EXPECT_LT(transferred(cut)["broken_faces_percent"].get<double>(), 0.1);
   EXPECT_GT(transferred(cut)["density_ratio"]["inside_percent"].get<double>(), 98.0);
   // The faces past the rims of its 46 open boundary edges (the caps stage 1 put over its holes)
-  // count as created: 652 rim faces, 163 by the walls' rule alone.
+  // count as created: 664 rim faces, 163 by the walls' rule alone.
   EXPECT_GT(part["uv"]["rim_faces"].get<std::size_t>(), 400u);
   EXPECT_TRUE(cut["total"]["simulation_ready"].get<bool>());
 }

@@ -193,8 +193,8 @@ constexpr double kRimFacingDegrees = 60, kRimReach = 2;
 /// created_distance, kCreatedRim over a rim of the source (see kRimFacingDegrees) and also,
 /// whichever way it faces, past one (its centroid's closest source point on a rim, and the
 /// centroid farther past it along the closest source triangle's plane than off it: the strip of
-/// a hole's cap within created_distance of the hole's rim: sofa_frog_body's rim faces 163 -> 652),
-/// kCreatedTurned where on_created_surface holds at its centroid both with its
+/// a hole's cap within created_distance of the hole's rim; by this rule alone sofa_frog_body's
+/// rim faces go 163 -> 652), kCreatedTurned where on_created_surface holds at its centroid both with its
 /// own normal and with the mean of its corners' vertex normals (the surface around it, so that
 /// the steps of a staircase isosurface over a thin sheet are judged by the way the surface
 /// faces). The transfers themselves flag only kCreatedFar (\p turned false): the turned
