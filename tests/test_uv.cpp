@@ -974,7 +974,8 @@ TEST(SourceAtlas, TheWallStageOneWrapsRoundARimOfTheSourceIsCreated) {
     return s;
   };
   const double created_distance = 0.05;  // rims reach twice as far
-  const Vec3 at_rim(1.01, 0.5, 0.02), inside(0.5, 0.5, 0.02), near_rim(0.93, 0.5, 0.02), off_rim(0.85, 0.5, 0.02);
+  // at_rim: by the rim, not wholly past it (see the cap below).
+  const Vec3 at_rim(0.998, 0.5, 0.02), inside(0.5, 0.5, 0.02), near_rim(0.93, 0.5, 0.02), off_rim(0.85, 0.5, 0.02);
   // Turned towards +x from the way the sheet faces (the atlas orients it, up or down).
   Vec3 up;
   auto turned = [&](double degrees) { return Vec3(std::sin(degrees * pi / 180) * Vec3::UnitX() + std::cos(degrees * pi / 180) * up); };
@@ -999,13 +1000,21 @@ TEST(SourceAtlas, TheWallStageOneWrapsRoundARimOfTheSourceIsCreated) {
     for (char c : s.created) EXPECT_EQ(c, 0);
     // Past the rim along the sheet's plane, facing the way the sheet does (the cap stage 1 put
     // over a hole, the part of it within created_distance of the hole's rim), whatever the turn.
+    // And wholly past it, every corner's closest point on the rim, however far off the plane (the
+    // lip stage 1 rounds over the rim), but not a face across the rim with its centroid past it
+    // by a hair and farther off the plane (a corner over the sheet).
     uv::UVSurface cap = faces({{Vec3(1.04, 0.5, 0.01), turned(0)}, {Vec3(1.02, 0.5, 0.01), turned(30)},
                                {Vec3(1.01, 0.5, 0.02), turned(0)}, {Vec3(0.99, 0.5, 0.001), turned(0)}});
+    const Index across = static_cast<Index>(cap.points.size());
+    for (const Vec3& x : {Vec3(0.98, 0.45, 0.02), Vec3(1.03, 0.5, 0.02), Vec3(1.0, 0.55, 0.02)}) cap.points.push_back(x);
+    cap.triangles.push_back({across, across + 1, across + 2});
+    if (up.z() < 0) std::swap(cap.triangles.back()[1], cap.triangles.back()[2]);
     uv::flag_created(open, cap, created_distance);
     EXPECT_EQ(cap.created[0], uv::kCreatedRim);
     EXPECT_EQ(cap.created[1], uv::kCreatedRim);
-    EXPECT_EQ(cap.created[2], 0) << "farther off the sheet's plane than past its rim: over the sheet's edge";
+    EXPECT_EQ(cap.created[2], uv::kCreatedRim) << "wholly past the rim, though farther off the sheet's plane than past it";
     EXPECT_EQ(cap.created[3], 0) << "over the sheet";
+    EXPECT_EQ(cap.created[4], 0) << "across the rim";
     uv::flag_created(open, cap, created_distance, false);
     for (char c : cap.created) EXPECT_EQ(c, 0) << "the transfers judge distance only";
   }
@@ -1978,46 +1987,111 @@ TEST(Recut, PiecesThatMeetAtAPointOnlyOneOfThemHasTileTheFace) {
   // A source with a T-vertex, as artists' meshes have: a left square [-1, 0] x [-1, 1] in one
   // chart, whose edge x = 0 runs whole, and a right one in another, whose three triangles meet at
   // (0, 0) on that edge. A face across x = 0 is cut into pieces that meet along it, the right
-  // ones at (0, 0), a point the left piece's edge passes through without a corner there.
-  Mesh m;
-  m.part_names = {"t_vertex"};
-  m.points = {{-1, -1, 0}, {0, -1, 0}, {0, 1, 0}, {-1, 1, 0}, {1, -1, 0}, {1, 1, 0}, {0, 0, 0}};
-  const Index faces[5][3] = {{0, 1, 2}, {0, 2, 3}, {1, 4, 6}, {6, 4, 5}, {6, 5, 2}};
-  for (int f = 0; f < 5; ++f) {
-    const Vec2 offset(f < 2 ? 0.25 : 0.75, 0.25);
-    Index u[3];
-    for (int i = 0; i < 3; ++i) {
-      u[i] = static_cast<Index>(m.uvs.size());
-      m.uvs.push_back(offset + 0.2 * m.points[faces[f][i]].head<2>());
+  // ones at (0, 0), a point the left piece's edge passes through without a corner there. Then
+  // the T-vertex a hair off that edge (2e-7, of edges of length 2), as where clip lines of
+  // different prisms meet only nearly: the face still tiles.
+  for (const double off : {0.0, 2e-7}) {
+    SCOPED_TRACE(off);
+    Mesh m;
+    m.part_names = {"t_vertex"};
+    m.points = {{-1, -1, 0}, {0, -1, 0}, {0, 1, 0}, {-1, 1, 0}, {1, -1, 0}, {1, 1, 0}, {off, 0, 0}};
+    const Index faces[5][3] = {{0, 1, 2}, {0, 2, 3}, {1, 4, 6}, {6, 4, 5}, {6, 5, 2}};
+    for (int f = 0; f < 5; ++f) {
+      const Vec2 offset(f < 2 ? 0.25 : 0.75, 0.25);
+      Index u[3];
+      for (int i = 0; i < 3; ++i) {
+        u[i] = static_cast<Index>(m.uvs.size());
+        m.uvs.push_back(offset + 0.2 * m.points[faces[f][i]].head<2>());
+      }
+      m.add_face(faces[f], u, 3, 0, kNone);
     }
-    m.add_face(faces[f], u, 3, 0, kNone);
+    const uv::SourceAtlas atlas(triangulate(m), {});
+    ASSERT_EQ(atlas.num_charts(), 2u);
+    for (Index t = 0; t < atlas.size(); ++t) ASSERT_GT(atlas.normal(t).z(), 0.99) << "source triangle " << t;
+    uv::UVSurface s;
+    s.points = {{-0.5, -0.6, 0}, {0.6, -0.6, 0}, {0, 0.7, 0}, {0, -0.9, 0}, {0.7, 0.6, 0}, {-0.7, 0.6, 0}};
+    const Index left = atlas.chart(atlas.locate(Vec3(-0.5, 0, 0), Vec3::UnitZ()).triangle);
+    const Index right = atlas.chart(atlas.locate(Vec3(0.5, 0, 0), Vec3::UnitZ()).triangle);
+    add_face_in_chart(s, atlas, {0, 1, 2}, left);
+    add_face_in_chart(s, atlas, {1, 0, 3}, left);  // the faces across its edges, split there
+    add_face_in_chart(s, atlas, {2, 1, 4}, right);
+    add_face_in_chart(s, atlas, {0, 2, 5}, left);
+    EXPECT_GT(flat_face_error(atlas, s, 0), 50.0);
+    const uv::RecutResult r = recut_first_face(atlas, s);
+    EXPECT_EQ(r.refused, 0u);
+    ASSERT_EQ(r.faces, 1u);
+    // Every piece exact, on its own source triangle's map; the T-vertex is a corner of pieces on
+    // both sides.
+    std::set<Index> charts, at_t_vertex;
+    for (std::size_t t = 0; t < s.triangles.size(); ++t) {
+      if (r.origin[t] == kNone || r.split_across[t]) continue;
+      EXPECT_LT(flat_face_error(atlas, s, t), 0.01) << "face " << t;
+      charts.insert(s.chart[t]);
+      for (const Index v : s.triangles[t])
+        if ((s.points[v] - m.points[6]).norm() < 1e-12) at_t_vertex.insert(s.chart[t]);
+    }
+    EXPECT_EQ(charts, (std::set<Index>{left, right}));
+    EXPECT_EQ(at_t_vertex, charts);
   }
+}
+
+TEST(Recut, AFaceAcrossARimOfTheSourceIsCutAlongItAndItsPartPastTheRimIsCreated) {
+  // An open sheet [-1, 0] x [-1, 1], one chart mapped u = 0.6 + 0.2 x, v = 0.5 + 0.2 y, and a face
+  // across its rim x = 0, as a face of stage 1's surface across the rim of a hole it capped: the
+  // part past the rim has no source under it (its closest source points are on the rim).
+  Mesh m;
+  m.part_names = {"sheet"};
+  m.points = {{-1, -1, 0}, {0, -1, 0}, {0, 1, 0}, {-1, 1, 0}};
+  auto map = [](const Vec3& x) { return Vec2(0.6 + 0.2 * x.x(), 0.5 + 0.2 * x.y()); };
+  for (const Vec3& x : m.points) m.uvs.push_back(map(x));
+  const Index quad[4] = {0, 1, 2, 3};
+  m.add_face(quad, quad, 4, 0, kNone);
   const uv::SourceAtlas atlas(triangulate(m), {});
-  ASSERT_EQ(atlas.num_charts(), 2u);
   for (Index t = 0; t < atlas.size(); ++t) ASSERT_GT(atlas.normal(t).z(), 0.99) << "source triangle " << t;
   uv::UVSurface s;
-  s.points = {{-0.5, -0.6, 0}, {0.6, -0.6, 0}, {0, 0.7, 0}, {0, -0.9, 0}, {0.7, 0.6, 0}, {-0.7, 0.6, 0}};
-  const Index left = atlas.chart(atlas.locate(Vec3(-0.5, 0, 0), Vec3::UnitZ()).triangle);
-  const Index right = atlas.chart(atlas.locate(Vec3(0.5, 0, 0), Vec3::UnitZ()).triangle);
-  add_face_in_chart(s, atlas, {0, 1, 2}, left);
-  add_face_in_chart(s, atlas, {1, 0, 3}, left);  // the faces across its edges, split there
-  add_face_in_chart(s, atlas, {2, 1, 4}, right);
-  add_face_in_chart(s, atlas, {0, 2, 5}, left);
-  EXPECT_GT(flat_face_error(atlas, s, 0), 50.0);
-  const uv::RecutResult r = recut_first_face(atlas, s);
-  EXPECT_EQ(r.refused, 0u);
+  s.points = {{-0.5, -0.5, 0}, {0.4, -0.3, 0}, {-0.3, 0.6, 0}, {-0.1, -0.9, 0}, {0.5, 0.4, 0}, {-0.8, 0.2, 0}};
+  const Index chart = atlas.chart(0);
+  add_face_in_chart(s, atlas, {0, 1, 2}, chart);
+  add_face_in_chart(s, atlas, {1, 0, 3}, chart);  // the faces across its edges, split there
+  add_face_in_chart(s, atlas, {2, 1, 4}, chart);
+  add_face_in_chart(s, atlas, {0, 2, 5}, chart);
+  // Without a rim reach the closest-point pieces fall short of the face: left as it was.
+  uv::UVSurface short_of = s;
+  const uv::RecutResult refused = recut_first_face(atlas, short_of);
+  EXPECT_EQ(refused.faces, 0u);
+  EXPECT_EQ(refused.refused, 1u);
+  EXPECT_EQ(short_of.triangles, s.triangles);
+  uv::RecutOptions ro;
+  ro.tolerance = 1e-3;
+  ro.rim_reach = 1;
+  const uv::RecutResult r = uv::recut_faces(atlas, s, {0}, ro);
   ASSERT_EQ(r.faces, 1u);
-  // Every piece exact, on its own source triangle's map; (0, 0) is a corner of pieces on both sides.
-  std::set<Index> charts, at_t_vertex;
+  EXPECT_EQ(r.past_rim, 1u);
+  EXPECT_EQ(r.refused, 0u);
+  // Cut along the rim: the pieces over the sheet exact and transferred, those past it created;
+  // all on the sheet's map (past the rim extended), so no UV jumps at the rim.
+  std::size_t over = 0, past = 0;
   for (std::size_t t = 0; t < s.triangles.size(); ++t) {
     if (r.origin[t] == kNone || r.split_across[t]) continue;
-    EXPECT_LT(flat_face_error(atlas, s, t), 0.01) << "face " << t;
-    charts.insert(s.chart[t]);
-    for (const Index v : s.triangles[t])
-      if (s.points[v].norm() < 1e-12) at_t_vertex.insert(s.chart[t]);
+    double lo = 1, hi = -1;
+    for (int k = 0; k < 3; ++k) {
+      const Vec3& x = s.points[s.triangles[t][k]];
+      lo = std::min(lo, x.x());
+      hi = std::max(hi, x.x());
+      EXPECT_LT((s.uvs[t][k] - map(x)).norm(), 1e-9) << "face " << t << " corner " << k;
+    }
+    EXPECT_FALSE(lo < -1e-9 && hi > 1e-9) << "face " << t << " across the rim";
+    if (hi <= 1e-9) {
+      ++over;
+      EXPECT_EQ(s.created[t], 0) << "face " << t;
+      EXPECT_LT(flat_face_error(atlas, s, t), 0.01) << "face " << t;
+    } else {
+      ++past;
+      EXPECT_EQ(s.created[t], uv::kCreatedRim) << "face " << t;
+    }
   }
-  EXPECT_EQ(charts, (std::set<Index>{left, right}));
-  EXPECT_EQ(at_t_vertex, charts);
+  EXPECT_GE(over, 1u);
+  EXPECT_GE(past, 1u);
 }
 
 TEST(Recut, AFaceWhollyOverAnotherChartTakesItsMapAndOneOverAHoleIsLeftAsItWas) {
@@ -2189,11 +2263,14 @@ TEST(UVTransfer, BisectionStopsWhereSmallerTrianglesDoNotHelp) {
   EXPECT_TRUE(one["kept"].get<bool>()) << one.dump();
   EXPECT_LT(one["broken_faces"]["after"].get<double>(), 0.9 * one["broken_faces"]["before"].get<double>()) << one.dump();
   EXPECT_LT(one["flipped_faces"]["after"].get<double>(), 0.5 * one["flipped_faces"]["before"].get<double>()) << one.dump();
-  EXPECT_LT(transferred(cut)["broken_faces_percent"].get<double>(), 0.1);
   EXPECT_GT(transferred(cut)["density_ratio"]["inside_percent"].get<double>(), 98.0);
   // The faces past the rims of its 46 open boundary edges (the caps stage 1 put over its holes)
-  // count as created: 664 rim faces, 163 by the walls' rule alone.
+  // count as created: 692 rim faces, 163 by the walls' rule alone. The re-cut cuts the faces
+  // across those rims along them (58 faces), their parts past the rims created: the last 5
+  // broken faces, large ones across the rims of the holes at x = 7, go (max 5.85 -> 3.94).
   EXPECT_GT(part["uv"]["rim_faces"].get<std::size_t>(), 400u);
+  EXPECT_GT(part["uv"]["cut"]["recut"]["past_rim"].get<std::size_t>(), 10u) << part["uv"]["cut"]["recut"].dump();
+  EXPECT_LT(transferred(cut)["broken_faces_percent"].get<double>(), 0.005);
   EXPECT_TRUE(cut["total"]["simulation_ready"].get<bool>());
 }
 
@@ -2363,8 +2440,10 @@ INSTANTIATE_TEST_SUITE_P(Data, UVCutModel,
                                            // and none flipped since the walls round the rims
                                            // of its plates count as created (uv.rim_faces 67; the
                                            // flipped one among them); max 2.37 since the
-                                           // faces over 2 texels are re-cut last.
-                                           CutBounds{"broken_uv/sofa_raptor_8kp.obj", 0.001, 99.9, 2.0, 0.5, 2.5, 0.0},
+                                           // faces over 2 texels are re-cut last; 1.73 since
+                                           // pieces meet at points a hair off an edge (5e-8 of
+                                           // its length): the acceptance met.
+                                           CutBounds{"broken_uv/sofa_raptor_8kp.obj", 0.001, 99.9, 2.0, 0.5, 2.0, 0.0},
                                            // sofa_head: max 90.8 texels (an ear whose surface stage 1
                                            // turned back took UVs 2.3 units off) before a chart's
                                            // closest host was preferred to a farther part of it

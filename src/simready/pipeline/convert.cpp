@@ -1159,6 +1159,9 @@ std::optional<metrics::UVFidelity> split_off_chart_faces(Part& part, const uv::S
   return g;
 }
 
+/// Surface farther than this many voxels from the source is created (TransferOptions::created_distance).
+constexpr double kCreatedDistanceVoxels = 2.0;
+
 /// The broken faces the earlier steps left (where three or more charts meet under one face; over
 /// the rim of a part thinner than a voxel), each tiled by its closest points or the source
 /// triangles under it (uv::recut_faces), worst first, in up to three rounds: a face any of whose
@@ -1195,9 +1198,11 @@ std::optional<metrics::UVFidelity> recut_broken_faces(Part& part, const uv::Sour
   ro.max_turn_degrees = 80;
   // Slivers sharper than 1.5 degrees made by closest points: worse elements than a few broken texels.
   ro.min_angle_degrees = 1.5;
+  // A face across a hole's rim: its part past the rim is created surface, as the figures count it.
+  ro.rim_reach = uv::kRimReach * kCreatedDistanceVoxels * voxel;
   uv::UVSurface next = s;
   metrics::UVFidelity g = measured;
-  std::size_t recut = 0, neighbours = 0, refused = 0, relabelled = 0, given_back = 0, closest_point = 0;
+  std::size_t recut = 0, neighbours = 0, refused = 0, relabelled = 0, given_back = 0, closest_point = 0, past_rim = 0;
   std::array<std::size_t, 5> refused_why{};  // no source, uncovered, untiled, slivers, open edge
   double smallest_angle = 180;
   auto bad = [&](const metrics::FaceFidelity& x) { return x.max_error > over_texels || x.flipped; };
@@ -1231,7 +1236,8 @@ std::optional<metrics::UVFidelity> recut_broken_faces(Part& part, const uv::Sour
       // (the next round re-cuts it).
       std::set<Index> failed;
       for (std::size_t t = 0; t < trial.triangles.size(); ++t)
-        if (done.origin[t] != kNone && !done.split_across[t] && bad(h.faces[t])) failed.insert(done.origin[t]);
+        if (done.origin[t] != kNone && !done.split_across[t] && !trial.created[t] && bad(h.faces[t]))
+          failed.insert(done.origin[t]);
       clean = failed.empty();
       for (const Index from : failed) {
         // Tried again by its closest points, then given back.
@@ -1263,6 +1269,7 @@ std::optional<metrics::UVFidelity> recut_broken_faces(Part& part, const uv::Sour
     neighbours += done.neighbours;
     relabelled += done.relabelled;
     closest_point += done.closest_point;
+    past_rim += done.past_rim;
   }
   // Kept with fewer broken faces in all, or as many and a smaller largest error (and, for faces
   // over over_texels, no more outside the density band).
@@ -1275,6 +1282,7 @@ std::optional<metrics::UVFidelity> recut_broken_faces(Part& part, const uv::Sour
                       {"split_neighbours", neighbours},
                       {"relabelled_faces", relabelled},
                       {"by_closest_points", closest_point},
+                      {"past_rim", past_rim},
                       {"refused_faces", refused},
                       {"refused_why",
                        {{"no_source", refused_why[0]},
@@ -1551,7 +1559,7 @@ void transfer_part_uvs(Part& part, uv::TransferMode mode, const Mesh& tri, const
   j["source_triangles"] = atlas.size();
   uv::TransferOptions to;
   to.snap_ratio = options.snap_ratio;
-  to.created_distance = 2.0 * voxel;
+  to.created_distance = kCreatedDistanceVoxels * voxel;
   to.min_edge_length = 0.02 * voxel;
   // Slits the sheets could not separate: a triangle whose corners disagree with one host's map by
   // more than 8 texels straddles one.

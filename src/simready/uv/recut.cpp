@@ -76,6 +76,14 @@ double polygon_area(const std::vector<Vec2>& p) {
   return 0.5 * a;
 }
 
+/// The area of a clipped piece (0 when clipped away).
+double area_of(const ClipPolygon& poly) {
+  if (poly.v.size() < 3) return 0.0;
+  std::vector<Vec2> at;
+  for (const auto& v : poly.v) at.push_back(v.p);
+  return polygon_area(at);
+}
+
 double smallest_angle(const Vec2& a, const Vec2& b, const Vec2& c) {
   auto at = [](const Vec2& o, const Vec2& x, const Vec2& y) {
     return std::atan2(std::abs(cross2(x - o, y - o)), (x - o).dot(y - o));
@@ -102,6 +110,7 @@ struct FaceCut {
   std::vector<FacePoint> points;             ///< the three corners first
   std::vector<std::array<int, 3>> triangles;  ///< into points, counter-clockwise
   std::vector<Index> host;                    ///< per triangle: its source triangle
+  std::vector<std::size_t> piece;             ///< per triangle: the piece it tiles
 };
 
 /// Tiles the face (c2: its corners in its plane, counter-clockwise) by \p pieces (per source
@@ -144,9 +153,12 @@ bool triangulate_pieces(const std::array<Vec2, 3>& c2, const std::vector<std::pa
   const double min_area = 1e-9 * face_area;
   cut.triangles.clear();
   cut.host.clear();
+  cut.piece.clear();
   std::vector<std::pair<Index, std::vector<int>>> rings;
+  std::vector<std::size_t> ring_piece;
   std::vector<char> used;
-  for (const auto& [q, poly] : pieces) {
+  for (std::size_t n = 0; n < pieces.size(); ++n) {
+    const auto& [q, poly] = pieces[n];
     std::vector<int> ring;
     for (const ClipVertex& v : poly.v) {
       const int i = place(v);
@@ -160,6 +172,7 @@ bool triangulate_pieces(const std::array<Vec2, 3>& c2, const std::vector<std::pa
     used.resize(cut.points.size(), 0);
     for (int i : ring) used[i] = 1;
     rings.emplace_back(q, std::move(ring));
+    ring_piece.push_back(n);
   }
   used.resize(cut.points.size(), 0);
   for (auto& [q, ring] : rings) {
@@ -179,15 +192,19 @@ bool triangulate_pieces(const std::array<Vec2, 3>& c2, const std::vector<std::pa
         if (!used[x] || static_cast<int>(x) == i || static_cast<int>(x) == j) continue;
         const Vec2 r = cut.points[x].p - a;
         const double t = r.dot(d) / len2;
-        // on the edge up to rounding (both cut by one line), not merely near it
-        if (t > 0 && t < 1 && std::abs(cross2(d, r)) < 1e-9 * len2) on.emplace_back(t, static_cast<int>(x));
+        // On the edge: within a millionth of its length of it, not merely near it. Lines of the
+        // clip that meet at one point of the source meet there only nearly where they are walls
+        // and bisectors of different triangles' prisms (sofa_raptor: around a sliver of the
+        // source, a corner 2e-9 off the edge it ends on, 5e-8 of the edge's length).
+        if (t > 0 && t < 1 && std::abs(cross2(d, r)) < 1e-6 * len2) on.emplace_back(t, static_cast<int>(x));
       }
       std::sort(on.begin(), on.end());
       for (const auto& [t, x] : on) joined.push_back(x);
     }
     ring = std::move(joined);
   }
-  for (const auto& [q, ring] : rings) {
+  for (std::size_t r = 0; r < rings.size(); ++r) {
+    const auto& [q, ring] = rings[r];
     std::vector<Vec2> at;
     for (int i : ring) at.push_back(cut.points[i].p);
     // A fan from the corner that gives its triangles the largest smallest angle.
@@ -206,6 +223,7 @@ bool triangulate_pieces(const std::array<Vec2, 3>& c2, const std::vector<std::pa
       for (std::size_t i = 1; i + 1 < m; ++i) {
         cut.triangles.push_back({ring[apex], ring[(apex + i) % m], ring[(apex + i + 1) % m]});
         cut.host.push_back(q);
+        cut.piece.push_back(ring_piece[r]);
       }
       continue;
     }
@@ -219,6 +237,7 @@ bool triangulate_pieces(const std::array<Vec2, 3>& c2, const std::vector<std::pa
       if (!(cross2(at[i] - g, at[(i + 1) % m] - g) > 2 * min_area)) return false;
       cut.triangles.push_back({c, ring[i], ring[(i + 1) % m]});
       cut.host.push_back(q);
+      cut.piece.push_back(ring_piece[r]);
     }
   }
   // A tiling: the triangles' area is the face's, every inner edge is met once each way, and the
@@ -263,6 +282,44 @@ Vec3 barycentric2(const Vec2& x, const Vec2& a, const Vec2& b, const Vec2& c) {
   return {u, v, 1 - u - v};
 }
 
+/// The parts of the face (its corners \p c2, counter-clockwise) that none of the convex \p pieces
+/// covers, as convex polygons (each piece subtracted in turn by the convex difference: the part
+/// outside its edge k and inside its edges before k), those over min_area.
+std::vector<ClipPolygon> uncovered_parts(const std::array<Vec2, 3>& c2, const std::vector<std::pair<Index, ClipPolygon>>& pieces,
+                                         double min_area) {
+  ClipPolygon face;
+  for (int k = 0; k < 3; ++k) {
+    face.v.push_back({c2[k], k, -1});
+    face.along.push_back(k);
+  }
+  std::vector<ClipPolygon> rest = {std::move(face)};
+  for (const auto& [q, piece] : pieces) {
+    const std::size_t m = piece.v.size();
+    std::vector<ClipPolygon> next;
+    for (ClipPolygon& poly : rest) {
+      ClipPolygon common = poly;  // clear of the piece: whole (no cuts along its lines)
+      for (std::size_t i = 0; i < m && common.v.size() >= 3; ++i) {
+        const Vec2 &a = piece.v[i].p, &b = piece.v[(i + 1) % m].p;
+        if ((b - a).squaredNorm() > 0) common = clip(common, a, b);
+      }
+      if (!(area_of(common) > min_area)) {
+        next.push_back(std::move(poly));
+        continue;
+      }
+      ClipPolygon inside = std::move(poly);
+      for (std::size_t i = 0; i < m && inside.v.size() >= 3; ++i) {
+        const Vec2 &a = piece.v[i].p, &b = piece.v[(i + 1) % m].p;
+        if (!((b - a).squaredNorm() > 0)) continue;
+        ClipPolygon beyond = clip(inside, b, a);
+        if (area_of(beyond) > min_area) next.push_back(std::move(beyond));
+        inside = clip(inside, a, b);
+      }
+    }
+    rest = std::move(next);
+  }
+  return rest;
+}
+
 /// The face (its corners \p c2 in its plane, whose origin is \p A and axes \p e1, \p e2) cut
 /// into the parts closest to each of the source triangles \p near: of the prism over a triangle
 /// (the points whose projection onto its plane falls inside it), the part nearer its plane than
@@ -303,12 +360,6 @@ std::vector<std::pair<Index, ClipPolygon>> closest_point_pieces(const SourceAtla
   }
   const double same_turn = std::cos(0.5 * kPi / 180);
   const double face_area = 0.5 * cross2(c2[1] - c2[0], c2[2] - c2[0]);
-  auto area_of = [](const ClipPolygon& poly) {
-    if (poly.v.size() < 3) return 0.0;
-    std::vector<Vec2> at;
-    for (const auto& v : poly.v) at.push_back(v.p);
-    return polygon_area(at);
-  };
   const double min_area = 1e-9 * face_area;
   std::vector<std::pair<Index, ClipPolygon>> out;
   for (const Plane& P : planes) {
@@ -440,11 +491,6 @@ RecutResult recut_faces(const SourceAtlas& atlas, UVSurface& s, const std::vecto
     std::sort(candidates.begin(), candidates.end(),
               [](const Candidate& a, const Candidate& b) { return a.lift != b.lift ? a.lift < b.lift : a.q < b.q; });
     std::vector<std::array<Vec2, 3>> nearer;
-    auto area_of = [](const ClipPolygon& poly) {
-      std::vector<Vec2> at;
-      for (const auto& v : poly.v) at.push_back(v.p);
-      return poly.v.size() >= 3 ? polygon_area(at) : 0.0;
-    };
     for (Candidate& c : candidates) {
       std::vector<ClipPolygon> rest = {std::move(c.poly)};
       for (const auto& h : nearer) {
@@ -496,6 +542,7 @@ RecutResult recut_faces(const SourceAtlas& atlas, UVSurface& s, const std::vecto
     // closest-point map (the figures' measure) is there.
     const bool first = std::binary_search(closest_points_first.begin(), closest_points_first.end(), t);
     FaceCut cut;
+    std::vector<char> past_rim(pieces.size(), 0);  // per piece: past a rim of the source (created)
     const int why = first ? -1 : untiled_why(pieces, cut, false);
     bool by_closest_point = false;
     if (why != 0 && options.closest_point_pieces) {
@@ -503,9 +550,40 @@ RecutResult recut_faces(const SourceAtlas& atlas, UVSurface& s, const std::vecto
       for (const Index q : near)
         if (atlas.normal(q).dot(n) >= -0.5) facing.push_back(q);
       std::vector<std::pair<Index, ClipPolygon>> closest = closest_point_pieces(atlas, facing, A, e1, e2, c2, centroid, reach);
+      std::vector<char> closest_past_rim(closest.size(), 0);
+      if (options.rim_reach > 0) {
+        // Parts of the face no source triangle is closest to inside its prism: past a rim of the
+        // source (the face straddles a hole's rim, its part past it over the cap stage 1 made),
+        // or over a convex crease (closest to the edge itself). Past a rim (its centroid's
+        // closest source point on one) each is taken by the source triangle that point lies on,
+        // by that triangle's map extended; those of its triangles the figures would flag created
+        // (beyond_rim, wholly_past_rim) are created. Over a crease the face is refused as before.
+        const std::vector<ClipPolygon> left = uncovered_parts(c2, closest, 1e-9 * face_area);
+        std::vector<std::pair<Index, ClipPolygon>> past;
+        bool all_past = !left.empty();
+        for (const ClipPolygon& poly : left) {
+          Vec2 g(0, 0);
+          for (const auto& v : poly.v) g += v.p;
+          g /= static_cast<double>(poly.v.size());
+          const Vec3 x = A + g.x() * e1 + g.y() * e2;
+          const Host h = atlas.locate(x, n);
+          if (h.triangle == kNone || !atlas.has_uv(h.triangle) ||
+              !(atlas.distance_to_rim(x, options.rim_reach) <= h.distance * (1 + 1e-6))) {
+            all_past = false;
+            break;
+          }
+          past.emplace_back(h.triangle, poly);
+        }
+        if (all_past)
+          for (auto& piece : past) {
+            closest.push_back(std::move(piece));
+            closest_past_rim.push_back(1);
+          }
+      }
       FaceCut by_closest;
       if (untiled_why(closest, by_closest, true) == 0) {
         pieces = std::move(closest);
+        past_rim = std::move(closest_past_rim);
         cut = std::move(by_closest);
         by_closest_point = true;
       }
@@ -520,6 +598,13 @@ RecutResult recut_faces(const SourceAtlas& atlas, UVSurface& s, const std::vecto
       continue;
     }
     if (by_closest_point) ++result.closest_point;
+    const bool over_rim = std::find(past_rim.begin(), past_rim.end(), 1) != past_rim.end();
+    // A triangle of a part past a rim, as flag_created judges it for the figures.
+    auto created_past_rim = [&](const Vec3& a, const Vec3& b, const Vec3& c) {
+      const Vec3 x = (a + b + c) / 3;
+      const Host h = atlas.locate(x, n);
+      return h.triangle != kNone && (beyond_rim(atlas, x, h, options.rim_reach) || wholly_past_rim(atlas, a, b, c, n, options.rim_reach));
+    };
     // A source triangle's UV at a point of the face's plane: by the projection that made its piece.
     auto uv_of = [&](Index q, std::size_t piece, const Vec2& x) {
       if (!atlas.has_uv(q)) return Vec2(std::nan(""), std::nan(""));
@@ -533,6 +618,8 @@ RecutResult recut_faces(const SourceAtlas& atlas, UVSurface& s, const std::vecto
       if (!atlas.has_uv(q)) continue;
       for (int k = 0; k < 3; ++k) s.uvs[t][k] = uv_of(q, 0, c2[k]);
       s.chart[t] = atlas.chart(q);
+      if (past_rim[0] && created_past_rim(A, B, C)) s.created[t] = kCreatedRim;
+      result.past_rim += over_rim;
       result.origin[t] = t;
       touched[t] = 1;
       ++result.relabelled;
@@ -607,6 +694,7 @@ RecutResult recut_faces(const SourceAtlas& atlas, UVSurface& s, const std::vecto
       touched[at] = 1;
     };
     // The face's pieces, each with its own source triangle's map.
+    const char face_created = s.created[t];
     for (std::size_t i = 0; i < cut.triangles.size(); ++i) {
       const Index q = cut.host[i];
       std::array<Vec2, 3> uv;
@@ -616,7 +704,8 @@ RecutResult recut_faces(const SourceAtlas& atlas, UVSurface& s, const std::vecto
         g[k] = point[v];
         uv[k] = uv_of(q, piece_of.at(q), cut.points[v].p);
       }
-      add(i == 0 ? t : kNone, g, uv, atlas.chart(q), s.created[t], false);
+      const bool created = past_rim[cut.piece[i]] && created_past_rim(P[g[0]], P[g[1]], P[g[2]]);
+      add(i == 0 ? t : kNone, g, uv, atlas.chart(q), created ? kCreatedRim : face_created, false);
     }
     // The faces across: split at the points on their edge, their UVs linear along it as before.
     for (int k = 0; k < 3; ++k) {
@@ -647,6 +736,7 @@ RecutResult recut_faces(const SourceAtlas& atlas, UVSurface& s, const std::vecto
       ++result.neighbours;
     }
     ++result.faces;
+    result.past_rim += over_rim;
   }
   // Seams: edges between charts, and edges whose ends the two triangles give different UVs.
   if (result.faces + result.relabelled > 0) s.seam_edges = seam_edges_of(s);

@@ -47,6 +47,13 @@ struct RecutOptions {
   /// The projected source's tilings are taken as they come: over a junction of tiny charts they
   /// mend faces hundreds of texels off (sofa_teeth) with slivers of a tenth of a degree.
   double min_angle_degrees = 0;
+  /// Cut by its closest points, the parts of a face no source triangle takes whose centroids'
+  /// closest source points lie on a rim within this reach (the face straddles the rim of a hole
+  /// stage 1 capped) are taken too, each by the source triangle that point lies on, that
+  /// triangle's map extended; their triangles past the rim as the figures judge it (beyond_rim,
+  /// wholly_past_rim) are created surface (kCreatedRim). 0: not taken (the face is refused, its
+  /// pieces short of it).
+  double rim_reach = 0;
 };
 
 struct RecutResult {
@@ -64,6 +71,8 @@ struct RecutResult {
               refused_open_edge = 0;
   /// Of the faces re-cut or relabelled, those tiled by their closest points (see recut_faces).
   std::size_t closest_point = 0;
+  /// Of those, the faces with parts past a rim of the source (RecutOptions::rim_reach).
+  std::size_t past_rim = 0;
   /// Per triangle of the surface on return: the candidate face whose re-cut made or split it
   /// (kNone: as it was).
   std::vector<Index> origin;
@@ -88,7 +97,11 @@ struct RecutResult {
 /// triangle's, and gives it its map by that projection (SourceAtlas::uv_extended), which is what
 /// the closest-point map is there: the faces that chord the rim of a part thinner than a voxel
 /// or a fold, over source turned away from them. Refused (by the projection's why) when those
-/// do not tile it either.
+/// do not tile it either. With options.rim_reach, where the closest-point pieces fall short of the
+/// face and every part left has its centroid's closest source point on a rim (the face across a
+/// hole's rim), each part is taken by the source triangle that point lies on, its map extended;
+/// its triangles wholly past the rim (wholly_past_rim, or beyond_rim at their centroids) are
+/// created surface (kCreatedRim).
 /// Faces without UVs or on created surface are skipped, and so is a face next to one changed
 /// already (left for a later call). seam_edges are rebuilt: edges between charts and edges whose
 /// ends their two triangles give different UVs.

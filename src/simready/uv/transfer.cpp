@@ -404,9 +404,8 @@ bool turned_away(const SourceAtlas& atlas, const Vec3& normal, const Host& host,
   return facing < turned && facing > back;
 }
 
-/// Whether \p c, whose closest host is \p h, lies past a rim of the source (over a hole stage 1
-/// capped, or on the wall it gave the edge of a sheet) rather than over its surface: its closest
-/// point is on the rim, and it lies farther past it along the host's plane than off that plane.
+}  // namespace
+
 bool beyond_rim(const SourceAtlas& atlas, const Vec3& c, const Host& h, double reach) {
   const Vec3& n = atlas.normal(h.triangle);
   const Vec3 d = c - h.point;
@@ -415,7 +414,13 @@ bool beyond_rim(const SourceAtlas& atlas, const Vec3& c, const Host& h, double r
   return atlas.distance_to_rim(c, reach) <= h.distance * (1 + 1e-6);
 }
 
-}  // namespace
+bool wholly_past_rim(const SourceAtlas& atlas, const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& n, double reach) {
+  for (const Vec3& x : {Vec3((a + b + c) / 3), a, b, c}) {
+    const Host h = atlas.locate(x, n);
+    if (h.triangle == kNone || !(atlas.distance_to_rim(x, reach) <= h.distance * (1 + 1e-6))) return false;
+  }
+  return true;
+}
 
 void flag_created(const SourceAtlas& atlas, UVSurface& s, double created_distance, bool turned,
                   const std::function<bool(const Vec3&)>& cut_against) {
@@ -443,7 +448,13 @@ void flag_created(const SourceAtlas& atlas, UVSurface& s, double created_distanc
       s.created[t] = kCreatedRim;
       return;
     }
-    if (!turned || !turned_away(atlas, own, h, kRimFacingDegrees)) return;
+    // Wholly past a rim, whichever way it turns; turned past kCreatedFacingDegrees it spans a gap
+    // (below), as the faces of a rim's wall do.
+    const bool past = turned && wholly_past_rim(atlas, s.points[tri[0]], s.points[tri[1]], s.points[tri[2]], own, rim_reach);
+    if (!turned || !turned_away(atlas, own, h, kRimFacingDegrees)) {
+      if (past) s.created[t] = kCreatedRim;
+      return;
+    }
     if (turned_away(atlas, own, h)) {
       Vec3 around = normals[tri[0]] + normals[tri[1]] + normals[tri[2]];
       around = around.squaredNorm() > 0 ? Vec3(around.normalized()) : own;
@@ -452,7 +463,7 @@ void flag_created(const SourceAtlas& atlas, UVSurface& s, double created_distanc
         return;
       }
     }
-    if (atlas.distance_to_rim(c, rim_reach) <= rim_reach) s.created[t] = kCreatedRim;
+    if (past || atlas.distance_to_rim(c, rim_reach) <= rim_reach) s.created[t] = kCreatedRim;
   });
 }
 

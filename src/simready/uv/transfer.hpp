@@ -189,12 +189,27 @@ constexpr double kCreatedFacingDegrees = 75, kSheetBackDegrees = 135;
 /// density past 60 degrees).
 constexpr double kRimFacingDegrees = 60, kRimReach = 2;
 
+/// Whether \p c, whose closest host (SourceAtlas::locate) is \p h, lies past a rim of the source
+/// (over a hole stage 1 capped, or on the wall it gave the edge of a sheet) rather than over its
+/// surface: its closest point is on a rim within \p reach, and it lies farther past it along the
+/// host's plane than off that plane. flag_created's rule for kCreatedRim whichever way a face
+/// turns, with reach kRimReach times created_distance.
+bool beyond_rim(const SourceAtlas& atlas, const Vec3& c, const Host& h, double reach);
+
+/// Whether the triangle (a, b, c), unit normal \p n, lies wholly past a rim of the source: its
+/// centroid and its three corners have their closest source points (SourceAtlas::locate with n)
+/// on a rim within \p reach, so that the source has no surface under any of it (a face of a
+/// hole's cap, or of the lip stage 1 rounds over a rim; the part of a face across a hole's rim
+/// that recut_faces cuts off along it). A face across the rim, some corner over the source, is
+/// not. flag_created's other rule for kCreatedRim.
+bool wholly_past_rim(const SourceAtlas& atlas, const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& n, double reach);
+
 /// s.created[t] for every triangle, for the figures of a final surface: kCreatedFar beyond
 /// created_distance, kCreatedRim over a rim of the source (see kRimFacingDegrees) and also,
 /// whichever way it faces, past one (its centroid's closest source point on a rim, and the
 /// centroid farther past it along the closest source triangle's plane than off it: the strip of
 /// a hole's cap within created_distance of the hole's rim; by this rule alone sofa_frog_body's
-/// rim faces go 163 -> 652), kCreatedTurned where on_created_surface holds at its centroid both with its
+/// rim faces go 163 -> 652) or wholly past one (wholly_past_rim), kCreatedTurned where on_created_surface holds at its centroid both with its
 /// own normal and with the mean of its corners' vertex normals (the surface around it, so that
 /// the steps of a staircase isosurface over a thin sheet are judged by the way the surface
 /// faces). The transfers themselves flag only kCreatedFar (\p turned false): the turned
