@@ -2265,7 +2265,7 @@ TEST(UVTransfer, BisectionStopsWhereSmallerTrianglesDoNotHelp) {
   EXPECT_LT(one["flipped_faces"]["after"].get<double>(), 0.5 * one["flipped_faces"]["before"].get<double>()) << one.dump();
   EXPECT_GT(transferred(cut)["density_ratio"]["inside_percent"].get<double>(), 98.0);
   // The faces past the rims of its 46 open boundary edges (the caps stage 1 put over its holes)
-  // count as created: 692 rim faces, 163 by the walls' rule alone. The re-cut cuts the faces
+  // count as created: 689 rim faces, 163 by the walls' rule alone. The re-cut cuts the faces
   // across those rims along them (58 faces), their parts past the rims created: the last 5
   // broken faces, large ones across the rims of the holes at x = 7, go (max 5.85 -> 3.94).
   EXPECT_GT(part["uv"]["rim_faces"].get<std::size_t>(), 400u);

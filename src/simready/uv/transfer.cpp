@@ -449,8 +449,10 @@ void flag_created(const SourceAtlas& atlas, UVSurface& s, double created_distanc
       return;
     }
     // Wholly past a rim, whichever way it turns; turned past kCreatedFacingDegrees it spans a gap
-    // (below), as the faces of a rim's wall do.
-    const bool past = turned && wholly_past_rim(atlas, s.points[tri[0]], s.points[tri[1]], s.points[tri[2]], own, rim_reach);
+    // (below), as the faces of a rim's wall do. Its corners are looked at only where the
+    // centroid's closest point is on a rim.
+    const bool past = turned && atlas.distance_to_rim(c, rim_reach) <= h.distance * (1 + 1e-6) &&
+                      wholly_past_rim(atlas, s.points[tri[0]], s.points[tri[1]], s.points[tri[2]], own, rim_reach);
     if (!turned || !turned_away(atlas, own, h, kRimFacingDegrees)) {
       if (past) s.created[t] = kCreatedRim;
       return;
